@@ -96,7 +96,7 @@ PARAMETERS = (
 
 class RecorderNode(Node):
     def __init__(self) -> None:
-        super().__init__('recorder', parameter_overrides=[Parameter('use_sim_time', value=True)])
+        super().__init__('recorder', parameter_overrides=[Parameter('use_sim_time', value=False)])
         v = declare_parameters(self, PARAMETERS)
         self.flush_every_s = float(v['flush_every_s'])
         self._next_flush = time.monotonic() + self.flush_every_s

@@ -7,8 +7,9 @@ Subscribes ``odom`` and ``accel`` (its own vehicle) and, in a consensus mission,
 ``inbox``: its neighbours' broadcasts as
 the acoustic channel delivers them, the only way it hears of another vehicle; a pinned
 controller evaluates the reference from the path geometry of its slice. At every
-sample (an odom/accel pair with the same stamp) it steps :class:`FixedTimeController`
-(N = 1) and, only when the trigger fires, publishes ``wrench`` and a ``trigger`` event; in
+sample (an odom/accel pair with the same stamp) it steps the controller (the fused
+one-vehicle step of scalar.py where it covers the gains, else :class:`FixedTimeController`
+with N = 1, which a test pins it to) and, only when the trigger fires, publishes ``wrench`` and a ``trigger`` event; in
 a consensus mission its broadcast trigger then decides whether it sends its state on
 ``broadcast`` (with a ``broadcast_trigger`` event). On ``sync`` it
 announces that it is ready (both modes), acknowledges each sample (lockstep)
@@ -36,10 +37,10 @@ from uuv_msgs_py.lifecycle import declare_parameters, Param, run_node, spin_unti
 from uuv_msgs_py.vehicle import VehicleParams
 
 from .consensus import BroadcastTrigger, ConsensusTracking
-from .controller import FixedTimeController
 from .error_source import ReferenceTracking
 from .gains import ObserverKind
 from .reference import PathReference
+from .scalar import vehicle_step
 from .scenario import load_scenario, Scenario, ScenarioError
 from .slice import load_slice, slice_for
 
@@ -74,9 +75,9 @@ COMPOSED_PARAMETERS = (
 """The parameters of a process of composed controllers (``--composed``)."""
 
 
-def finite_within(x: np.ndarray, bound: float) -> bool:
-    """Return True if every entry is finite and |x| < bound."""
-    return bool(np.all(np.isfinite(x)) and np.all(np.abs(x) < bound))
+def finite_within(x, bound: float) -> bool:
+    """Return True if every entry (a sequence of floats) is finite and |x| < bound."""
+    return all(abs(v) < bound for v in x)  # NaN compares False, inf is not < bound
 
 
 class ControllerNode(Node):
@@ -87,7 +88,7 @@ class ControllerNode(Node):
         kw = {} if namespace is None else {'namespace': namespace}
         super().__init__(
             'controller',
-            parameter_overrides=[Parameter('use_sim_time', value=True), *(overrides or [])],
+            parameter_overrides=[Parameter('use_sim_time', value=False), *(overrides or [])],
             **kw,
         )
         v = declare_parameters(self, PARAMETERS)
@@ -106,15 +107,16 @@ class ControllerNode(Node):
         self.started_with = {'scenario': v['scenario'], 'slice': v['slice']}
         self.i = sl.vehicle
         nominal = VehicleParams()
-        self.ctrl = FixedTimeController(
-            sl.gains, 1, nominal, sl.saturate, sample_period_s=sl.sample_period_s
-        )
+        # One vehicle's step: the fused float path where it covers the gains (scalar.py).
+        self.ctrl = vehicle_step(sl.gains, nominal, sl.saturate,
+                                 sample_period_s=sl.sample_period_s)
         self.dt_ns = int(round(sl.sample_period_s * 1e9))
-        self._odom: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._accel: dict[int, np.ndarray] = {}
-        self._last_good: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        # Per-sample values are lists of 3 floats (the fused step's inputs).
+        self._odom: dict[int, tuple[list, list] | None] = {}
+        self._accel: dict[int, list | None] = {}
+        self._last_good: tuple[list, list, list] | None = None
         # The wrench the vehicle applies (the plant's echo; zero until the first one).
-        self._applied = np.zeros(3)
+        self._applied = [0.0, 0.0, 0.0]
         self.echoes = 0
         self.samples = 0
         self.events = 0
@@ -155,8 +157,10 @@ class ControllerNode(Node):
         self.create_subscription(WrenchStamped, names.WRENCH_APPLIED, self._on_applied,
                                  qos.CONTROL, raw=True)
         self.source: ReferenceTracking | ConsensusTracking
+        self._errors1 = None  # the float form of the error source, where it has one
         if not self.consensus:
             self.source = ReferenceTracking(reference, np.array([sl.offset]))
+            self._errors1 = self.source.errors1
         else:
             self.source = ConsensusTracking(sl.offset, sl.neighbours, sl.pinning_gain,
                                             reference, sl.formation_frame,
@@ -211,13 +215,14 @@ class ControllerNode(Node):
     # --- samples -----------------------------------------------------------------------------
     def _on_odom(self, data: bytes) -> None:
         """Take serialized Odometry of this vehicle; a non-finite or absurd one is rejected."""
-        stamp, eta, nu = cdr.odometry_from_cdr(data)
+        stamp, eta_a, nu_a = cdr.odometry_from_cdr(data)
+        eta, nu = eta_a.tolist(), nu_a.tolist()
         if not (
             finite_within(eta[:2], ABSURD_POSITION_M)
             and finite_within(eta[2:], 1e3)
             and finite_within(nu, ABSURD_SPEED)
         ):
-            self._reject('odometry', stamp, f'eta={eta.tolist()} nu={nu.tolist()}')
+            self._reject('odometry', stamp, f'eta={eta} nu={nu}')
             self._odom[stamp] = None
         else:
             self._odom[stamp] = (eta, nu)
@@ -226,8 +231,9 @@ class ControllerNode(Node):
     def _on_accel(self, data: bytes) -> None:
         """Take serialized AccelStamped of this vehicle; non-finite or absurd: rejected at once."""
         stamp, a_b = cdr.accel_from_cdr(data)
+        a_b = a_b.tolist()
         if not finite_within(a_b, ABSURD_ACCEL):
-            self._reject('acceleration', stamp, f'a_b={a_b.tolist()}')
+            self._reject('acceleration', stamp, f'a_b={a_b}')
             self._accel[stamp] = None
         else:
             self._accel[stamp] = a_b
@@ -247,10 +253,11 @@ class ControllerNode(Node):
         if self.uses_accel and stamp not in self._accel:
             return
         odom = self._odom.pop(stamp)
-        a_b = self._accel.pop(stamp) if self.uses_accel else np.zeros(3)
+        a_b = self._accel.pop(stamp) if self.uses_accel else [0.0, 0.0, 0.0]
         for d in (self._odom, self._accel):  # drop anything older (real-time mode may skip)
-            for s in [s for s in d if s < stamp]:
-                del d[s]
+            if d:
+                for s in [s for s in d if s < stamp]:
+                    del d[s]
         if odom is None or a_b is None:
             if self._last_good is None:  # nothing good yet: no control at this sample
                 self._ack(stamp)
@@ -266,39 +273,41 @@ class ControllerNode(Node):
             self._unwrapped_psi = eta[2]
         # Keep yaw continuous across +-pi so the observer's eta_dot/eta stay consistent.
         self._unwrapped_psi += math.remainder(eta[2] - self._unwrapped_psi, 2 * math.pi)
-        eta = eta.copy()
-        eta[2] = self._unwrapped_psi
+        eta = [eta[0], eta[1], self._unwrapped_psi]
         self.samples += 1
-        eta_e, nu_d = self.source.errors(t, eta[None, :])
-        applied = None if self.samples == 1 else self._applied[None, :]
-        out = self.ctrl.step(eta[None, :], nu[None, :], a_b[None, :], eta_e, nu_d,
-                             tau_applied=applied)
-        self.last_eta_e = out.eta_e[0]
-        if out.event[0]:
+        if self._errors1 is not None:
+            eta_e, nu_d = self._errors1(t, eta)
+        else:
+            e, nd = self.source.errors(t, np.array([eta]))
+            eta_e, nu_d = e[0].tolist(), nd[0].tolist()
+        applied = None if self.samples == 1 else self._applied
+        out = self.ctrl.step(eta, nu, a_b, eta_e, nu_d, tau_applied=applied)
+        self.last_eta_e = out.eta_e
+        if out.event:
             self.events += 1
             inter = 0.0 if self.last_event_t is None else t - self.last_event_t
             if self.last_event_t is not None:
                 self.inter_event.append(inter)
             self.last_event_t = t
-            cause = str(self.ctrl.trigger.cause[0])
-            self.wrench_pub.publish(cdr.wrench_cdr(self._wrench_prefix, t, out.tau[0].tolist()))
+            self.wrench_pub.publish(cdr.wrench_cdr(self._wrench_prefix, t, list(out.tau)))
             self.trigger_pub.publish(
                 messages.trigger_event(
                     self.i,
                     t,
                     self.events,
-                    float(out.chi[0]),
-                    self.ctrl.gains.L,
+                    float(out.chi),
+                    self.slice.gains.L,
                     inter,
-                    float(np.linalg.norm(out.e0[0])),
-                    cause,
+                    out.e0_norm,
+                    out.cause,
                 )
             )
             self.published[names.WRENCH] += 1
             self.published[names.TRIGGER] += 1
             self.last_wrench_t = t
         if self.consensus:
-            self._maybe_broadcast(stamp, t, eta, nu, out.eta_e[0], nu_d[0])
+            self._maybe_broadcast(stamp, t, np.array(eta), np.array(nu), np.array(out.eta_e),
+                                  np.array(nu_d))
         self._ack(stamp)
 
     def _maybe_broadcast(self, stamp: int, t: float, eta: np.ndarray, nu: np.ndarray,
@@ -322,7 +331,7 @@ class ControllerNode(Node):
         if not finite_within(tau, 1e6):
             self._reject('applied wrench', stamp, f'tau={tau.tolist()}')
             return
-        self._applied = tau
+        self._applied = tau.tolist()
         self.echoes += 1
         if self.lockstep:  # the plant waits for this receipt before the next sample
             self.sync_pub.publish(cdr.sync_cdr(self.i, stamp * 1e-9, self.last_wrench_t,

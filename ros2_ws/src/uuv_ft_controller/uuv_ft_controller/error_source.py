@@ -15,6 +15,7 @@ which satisfies the same relation. Only the reference form is implemented now.
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
@@ -44,9 +45,23 @@ class ReferenceTracking:
     def __init__(self, reference: Reference, offsets: np.ndarray) -> None:
         self.reference = reference
         self.offsets = np.atleast_2d(np.asarray(offsets, dtype=float))
+        self._offset1 = tuple(self.offsets[0].tolist())
 
     def errors(self, t: float, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         eta_d, eta_d_dot = self.reference.evaluate(t)
         eta_e = eta - (eta_d + self.offsets)
         eta_e[..., 2] = wrap_angle(eta_e[..., 2])
         return eta_e, np.broadcast_to(eta_d_dot, eta_e.shape)
+
+    def errors1(self, t: float, eta) -> tuple[tuple, tuple]:
+        """
+        :meth:`errors` for one vehicle on floats (``eta`` 3 floats; offset row 0).
+
+        Needs a reference with ``evaluate1`` (reference.PathReference); the controller node's
+        per-sample path (scalar.py), pinned to :meth:`errors` within 1e-12 by a test.
+        """
+        eta_d, eta_d_dot = self.reference.evaluate1(t)
+        off = self._offset1
+        e = [eta[k] - (eta_d[k] + off[k]) for k in range(3)]
+        e[2] = math.pi - (math.pi - e[2]) % (2.0 * math.pi)
+        return tuple(e), eta_d_dot

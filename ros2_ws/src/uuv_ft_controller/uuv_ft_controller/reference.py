@@ -15,6 +15,8 @@ finite-difference slopes, so controllers evaluate it locally.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from uuv_msgs_py.mission import Mission, PATH_SAMPLE_S, SPath
 
@@ -113,6 +115,7 @@ class PathReference:
         self.path = path
         self.dt = float(dt)
         self._blocks: dict[int, np.ndarray] = {}  # block -> (BLOCK, 3) poses, insertion = age
+        self._rows: dict[int, list] = {}  # block -> the same poses as lists of floats
 
     def _block(self, b: int) -> np.ndarray:
         poses = self._blocks.pop(b, None)
@@ -140,6 +143,59 @@ class PathReference:
         t_lo, p_lo = self._grid(lo)
         t_hi, p_hi = self._grid(hi)
         return (p_hi - p_lo) / (t_hi - t_lo)[:, None]
+
+    def _pose1(self, i: int) -> list:
+        """Return grid pose i as a list of floats (blocks cached as for :meth:`_grid`)."""
+        b, j = divmod(i, self.BLOCK)
+        rows = self._rows.get(b)
+        if rows is None:
+            rows = self._rows[b] = self._block(b).tolist()
+            while len(self._rows) > self.CACHED_BLOCKS:
+                self._rows.pop(next(iter(self._rows)))
+            while len(self._blocks) > self.CACHED_BLOCKS:
+                self._blocks.pop(next(iter(self._blocks)))
+        return rows[j]
+
+    def evaluate1(self, t: float) -> tuple[tuple, tuple]:
+        """
+        (eta_d, eta_d_dot) at one time t, as tuples of floats: :meth:`evaluate` on floats.
+
+        The controller node's per-sample path (scalar.py); the same grid, slopes and Hermite
+        terms in the same order of operations (a test pins the two within 1e-12).
+        """
+        t = float(t)
+        if t < 0.0:  # before the path starts (linear extrapolation): the array form
+            p, v = self.evaluate(t)
+            return tuple(p.tolist()), tuple(v.tolist())
+        dt = self.dt
+        i = int(math.floor(t / dt))
+        if float(i + 1) * dt <= t:
+            i += 1
+        if float(i) * dt > t:
+            i -= 1
+        i = max(i, 0)
+        lo = max(i - 1, 0)
+        p_lo, p0, p1, p2 = self._pose1(lo), self._pose1(i), self._pose1(i + 1), self._pose1(i + 2)
+        t_lo, t0, t1, t2 = float(lo) * dt, float(i) * dt, float(i + 1) * dt, float(i + 2) * dt
+        h = t1 - t0
+        s = (t - t0) / (t1 - t0)
+        s_c = min(max(s, 0.0), 1.0)
+        s2, s3 = s_c**2, s_c**3
+        h00 = 2 * s3 - 3 * s2 + 1
+        h10 = s3 - 2 * s2 + s_c
+        h01 = -2 * s3 + 3 * s2
+        h11 = s3 - s2
+        d00 = 6 * s2 - 6 * s_c
+        d10 = 3 * s2 - 4 * s_c + 1
+        d01 = -6 * s2 + 6 * s_c
+        d11 = 3 * s2 - 2 * s_c
+        pos, vel = [], []
+        for k in range(3):
+            m0 = (p1[k] - p_lo[k]) / (t1 - t_lo)
+            m1 = (p2[k] - p0[k]) / (t2 - t0)
+            pos.append(h00 * p0[k] + h10 * h * m0 + h01 * p1[k] + h11 * h * m1)
+            vel.append((d00 * p0[k] + d01 * p1[k]) / h + d10 * m0 + d11 * m1)
+        return tuple(pos), tuple(vel)
 
     def evaluate(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """(eta_d, eta_d_dot) at time(s) t, shapes t.shape + (3,)."""

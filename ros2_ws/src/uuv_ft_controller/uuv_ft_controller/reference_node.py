@@ -39,7 +39,7 @@ PARAMETERS = (
 
 class ReferenceNode(Node):
     def __init__(self) -> None:
-        super().__init__('reference', parameter_overrides=[Parameter('use_sim_time', value=True)])
+        super().__init__('reference', parameter_overrides=[Parameter('use_sim_time', value=False)])
         v = declare_parameters(self, PARAMETERS)
         self.scenario = load_scenario(v['scenario']) if v['scenario'] else Scenario()
         self.report_path = v['report']

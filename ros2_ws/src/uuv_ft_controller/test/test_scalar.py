@@ -1,0 +1,225 @@
+"""
+The fused one-vehicle step (scalar.ScalarStep) is pinned to the reference (FixedTimeController).
+
+Both are stepped side by side over closed-loop missions (a 3-DOF vehicle with linear damping
+and a disturbance, tracking the S-path from an initial error), each driven by its own
+trajectory, for every variant the fast path covers; every output must agree within 1e-12 and
+every event and cause must be identical. A second implementation is allowed only under this
+pin (issue 13).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from uuv_ft_controller.error_source import ReferenceTracking
+from uuv_ft_controller.gains import ControllerGains
+from uuv_ft_controller.reference import PathReference
+from uuv_ft_controller.scalar import (
+    ArrayStep,
+    fast_path_covers,
+    ScalarStep,
+    vehicle_step,
+)
+from uuv_msgs_py.mission import SPath
+from uuv_msgs_py.vehicle import VehicleParams
+
+TOL = 1e-12
+DT = 0.01
+
+VARIANTS = {
+    'paper defaults': {},
+    'k1 divisor': {'k1_reading': 'divisor'},
+    'time trigger': {'trigger': 'time'},
+    'robust trigger': {'trigger': 'robust'},
+    'dynamic trigger': {'trigger': 'dynamic', 'dyn_eta0': 0.5},
+    'heartbeat': {'max_inter_event_s': 0.2, 'L': 50.0},
+    'odometry observer': {'observer': 'odometry'},
+    'commanded wrench': {'observer_wrench': 'commanded'},
+}
+
+
+def _close(a, b, scale: float = 1.0) -> bool:
+    """
+    Normwise: max |a - b| <= 1e-12 max(1, max |b|, scale).
+
+    A vector's components are compared at the vector's size (a wrench component that is a
+    difference of two large terms carries their rounding); ``scale``: the size of the
+    operands of a difference.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return bool(np.max(np.abs(a - b)) <= TOL * max(1.0, float(np.max(np.abs(b))), scale))
+
+
+def _agree(f, r, where) -> None:
+    """Every output of the fused step within 1e-12 of the reference's; events identical."""
+    assert f.event == r.event and f.cause == r.cause, where
+    for field in ('tau', 'tau_c', 'chi', 'eta_e', 'e2', 'w_hat'):
+        assert _close(getattr(f, field), getattr(r, field)), (where, field)
+    # e0 = tau_ref - tau_c: a difference of wrenches, so within 1e-12 of their size.
+    assert _close(f.e0, r.e0, scale=max(abs(x) for x in r.tau_c + r.tau)), (where, 'e0')
+
+
+class _Vehicle:
+    """A small world-frame 3-DOF vehicle: M eta_ddot = J tau - D eta_dot + disturbance."""
+
+    def __init__(self, eta0, m_diag, echo: bool) -> None:
+        self.eta = np.array(eta0, dtype=float)
+        self.eta_dot = np.zeros(3)
+        self.m = np.asarray(m_diag, dtype=float)
+        self.acc = np.zeros(3)
+        self.applied = np.zeros(3)
+        self.echo = echo
+
+    def body(self):
+        c, s = math.cos(self.eta[2]), math.sin(self.eta[2])
+        Jt = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+        return Jt @ self.eta_dot, Jt @ self.acc
+
+    def advance(self, tau, t: float) -> None:
+        c, s = math.cos(self.eta[2]), math.sin(self.eta[2])
+        J = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        w = np.array([20.0 * math.sin(0.3 * t), 15.0 * math.cos(0.2 * t), 5.0 * math.sin(0.1 * t)])
+        self.acc = (J @ np.asarray(tau) - 40.0 * self.eta_dot + w) / self.m
+        self.eta_dot = self.eta_dot + DT * self.acc
+        self.eta = self.eta + DT * self.eta_dot
+        self.applied = np.asarray(tau, dtype=float)
+
+
+def _sync(fast: ScalarStep, ref: ArrayStep) -> None:
+    """Give the fused step the reference's state (observer, filter, trigger, last rotation)."""
+    c = ref.ctrl
+    o = c.observer
+    row = lambda a: None if a is None else a[0].tolist()  # noqa: E731
+    if fast.acc_observer:
+        fast.eta_a, fast.eta_a_dot = row(o.eta_a), row(o.eta_a_dot)
+        fast.zh1, fast.zh2 = row(o.zh1), row(o.zh2)
+    else:
+        fast.x_hat, fast.w_hat_eso = row(o.x_hat), row(o.w_hat)
+        fast.eso_eta_dot, fast.eps = row(o._eta_dot), row(o._eps)
+    fast.ad = row(c.filter.ad)
+    fast.tau = tuple(c.trigger.tau[0].tolist())
+    fast.held = int(c.trigger.held[0])
+    fast.started = bool(c.trigger.started[0])
+    if hasattr(c.trigger.rule, 'eta_d') and c.trigger.rule.eta_d is not None:
+        fast.eta_d = float(c.trigger.rule.eta_d[0])
+    fast._cs_prev = (float(c._J_prev[0, 0, 0]), float(c._J_prev[0, 1, 0]))  # (cos, sin)
+
+
+def _pinned_mission(gains: ControllerGains, samples: int, eta0) -> int:
+    """
+    Step both implementations on the same measurements for ``samples``; return the events.
+
+    The vehicle is driven by the reference implementation's wrench (closed loop); the fused
+    step sees the same odometry, errors and applied wrench and, before each sample, the
+    reference's state: each of its steps is pinned from the states the mission visits.
+    Two free-running copies may not stay within 1e-12 for long, and not because of a
+    defect: the observer's sig^(1/3)(e1) has an infinite slope at e1 = 0, so a one-ulp
+    difference there (numpy's vectorised pow against libm's, or an operation order) becomes
+    ~1e-4 in zh2 at the next sample (measured; docs/speed.md, "The fused step"). The free
+    runs are compared in test_free_running_steps_agree_closely.
+    """
+    nominal = VehicleParams()
+    fast = ScalarStep(gains, nominal, sample_period_s=DT)
+    ref = ArrayStep(gains, nominal, sample_period_s=DT)
+    veh = _Vehicle(eta0, nominal.m, echo=True)
+    src = ReferenceTracking(PathReference(SPath()), np.zeros((1, 3)))
+    events, taus = 0, set()
+    for k in range(samples):
+        t = k * DT
+        nu, a_b = veh.body()
+        eta_e, nu_d = src.errors(t, veh.eta[None, :])
+        applied = None if k == 0 else veh.applied
+        if k > 0:
+            _sync(fast, ref)
+        r = ref.step(veh.eta, nu, a_b, eta_e[0], nu_d[0], tau_applied=applied)
+        f = fast.step(veh.eta.tolist(), nu.tolist(), a_b.tolist(), eta_e[0].tolist(),
+                      nu_d[0].tolist(), tau_applied=None if applied is None else applied.tolist())
+        _agree(f, r, k)
+        events += r.event
+        taus.add(r.tau)
+        veh.advance(r.tau, t)
+    assert len(taus) > 5  # the wrench moved: there was something to pin
+    return events
+
+
+def test_free_running_steps_agree_closely():
+    """Without synchronisation, over 3 s of the paper's defaults: events identical."""
+    gains = ControllerGains()
+    nominal = VehicleParams()
+    fast = ScalarStep(gains, nominal, sample_period_s=DT)
+    ref = ArrayStep(gains, nominal, sample_period_s=DT)
+    p0, _ = PathReference(SPath()).evaluate1(0.0)
+    veh = _Vehicle(tuple(p + d for p, d in zip(p0, (0.5, -0.4, 0.1))), nominal.m, echo=True)
+    src = ReferenceTracking(PathReference(SPath()), np.zeros((1, 3)))
+    for k in range(300):
+        t = k * DT
+        nu, a_b = veh.body()
+        eta_e, nu_d = src.errors(t, veh.eta[None, :])
+        applied = None if k == 0 else veh.applied
+        r = ref.step(veh.eta, nu, a_b, eta_e[0], nu_d[0], tau_applied=applied)
+        f = fast.step(veh.eta.tolist(), nu.tolist(), a_b.tolist(), eta_e[0].tolist(),
+                      nu_d[0].tolist(), tau_applied=None if applied is None else applied.tolist())
+        _agree(f, r, k)
+        veh.advance(r.tau, t)
+
+
+@pytest.mark.parametrize('name', list(VARIANTS))
+def test_fused_step_matches_the_reference_in_closed_loop(name):
+    gains = ControllerGains(**VARIANTS[name])
+    assert fast_path_covers(gains)
+    # Near the path's start, and (the rules that cannot lock out) far from it.
+    p0, _ = PathReference(SPath()).evaluate1(0.0)
+    offsets = [(0.5, -0.4, 0.1)]
+    if gains.trigger.value in ('robust', 'time'):
+        offsets.append((6.0, -8.0, 0.8))
+    for offset in offsets:
+        eta0 = tuple(p + d for p, d in zip(p0, offset))
+        events = _pinned_mission(gains, 1500, eta0)
+        assert events > 5
+
+
+def test_fused_step_matches_on_random_inputs():
+    """Open loop: random poses, velocities, errors and applied wrenches, every sample."""
+    rng = np.random.default_rng(7)
+    gains = ControllerGains(trigger='robust')
+    fast = ScalarStep(gains, VehicleParams(), sample_period_s=DT)
+    ref = ArrayStep(gains, VehicleParams(), sample_period_s=DT)
+    for k in range(400):
+        if k > 0:
+            _sync(fast, ref)
+        scale = 10.0 ** rng.uniform(-6, 1)
+        args = [rng.normal(size=3) * scale for _ in range(5)]
+        args[0][2] = rng.uniform(-10, 10)
+        applied = None if k == 0 else rng.normal(size=3) * 300.0
+        f = fast.step(*args, tau_applied=applied)
+        r = ref.step(*args, tau_applied=applied)
+        _agree(f, r, k)
+
+
+def test_uncovered_gains_get_the_reference_implementation():
+    literal = ControllerGains(law_form='literal')
+    assert not fast_path_covers(literal)
+    assert isinstance(vehicle_step(literal, sample_period_s=DT), ArrayStep)
+    assert isinstance(vehicle_step(ControllerGains(), sample_period_s=DT), ScalarStep)
+    assert isinstance(vehicle_step(ControllerGains(), sample_period_s=DT, fast=False), ArrayStep)
+    with pytest.raises(ValueError, match='law_form'):
+        ScalarStep(literal, sample_period_s=DT)
+
+
+def test_scalar_reference_matches_the_array_reference():
+    """PathReference.evaluate1 (floats) against evaluate (arrays), on and off the grid."""
+    ref = PathReference(SPath())
+    src = ReferenceTracking(ref, np.array([[1.5, -2.0, 0.1]]))
+    rng = np.random.default_rng(3)
+    times = np.concatenate([np.arange(0, 200, 0.01), rng.uniform(-5, 3000, 500), [0.0, 0.1]])
+    for t in times.tolist():
+        p, v = ref.evaluate1(t)
+        pa, va = ref.evaluate(t)
+        assert _close(p, pa) and _close(v, va), t
+        eta = rng.normal(size=3) * 10
+        e, nd = src.errors1(t, eta.tolist())
+        ea, nda = src.errors(t, eta[None, :])
+        assert _close(e, ea[0]) and _close(nd, nda[0]), t
