@@ -27,10 +27,11 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import asdict, dataclass, field, fields, replace
 import math
+import re
 from typing import Any, Mapping
 
 from .schema import check_keys as _keys
-from .schema import MissionError
+from .schema import key_path, MAX_SEED, MissionError, shown
 from .schema import number as _num
 
 __all__ = [
@@ -295,7 +296,7 @@ _CHANNEL_RULES = {
     'loss_range_m': ('>= 0 m', lambda v: v >= 0),
     'max_range_m': ('>= 0 m (0: unlimited)', lambda v: v >= 0),
     'max_range_loss': ('a probability in [0, 1]', lambda v: 0 <= v <= 1),
-    'seed': ('an integer >= 0', lambda v: float(v).is_integer() and v >= 0),
+    'seed': ('an integer in 0..2**53', lambda v: float(v).is_integer() and 0 <= v <= MAX_SEED),
 }
 
 _BROADCAST_RULES = {
@@ -312,6 +313,10 @@ _BROADCAST_RULES = {
 }
 
 
+_NAME = re.compile(r'[A-Za-z0-9_.+-]{1,64}')
+"""A channel's name (reports and tables show it)."""
+
+
 def _typed(spec_cls, data: Mapping[str, Any], rules, where: str, base):
     values: dict[str, Any] = {}
     types = {f.name: f.type for f in fields(spec_cls)}
@@ -319,14 +324,14 @@ def _typed(spec_cls, data: Mapping[str, Any], rules, where: str, base):
         allowed, ok = rules[k]
         if ok is None:  # a flag
             if not isinstance(v, bool):
-                raise CommError(f'{where}.{k} = {v!r}: allowed {allowed}')
+                raise CommError(f'{key_path(where, k)} = {shown(v)}: allowed {allowed}')
             values[k] = v
         elif types[k] == 'str':
             if not isinstance(v, str) or not ok(v):
-                raise CommError(f'{where}.{k} = {v!r}: allowed {allowed}')
+                raise CommError(f'{key_path(where, k)} = {shown(v)}: allowed {allowed}')
             values[k] = v
         else:
-            x = _num(v, f'{where}.{k}', ok, allowed)
+            x = _num(v, key_path(where, k), ok, allowed)
             values[k] = int(x) if types[k] == 'int' else x
     return replace(base, **values)
 
@@ -335,18 +340,22 @@ def parse_channel(data: Any, where: str = 'communication.channel') -> ChannelSpe
     """Return the channel of a preset name or a ``{preset, <field>...}`` mapping."""
     if isinstance(data, str):
         if data not in CHANNEL_PRESETS:
-            raise CommError(f'{where} = {data!r}: allowed a preset '
+            raise CommError(f'{where} = {shown(data)}: allowed a preset '
                             f'({", ".join(CHANNEL_PRESETS)}) or a mapping')
         return CHANNEL_PRESETS[data]
     _keys(data, {'preset', 'name', *_CHANNEL_RULES}, where)
     preset = data.get('preset', 'ideal')
-    if preset not in CHANNEL_PRESETS:
-        raise CommError(f'{where}.preset = {preset!r}: allowed {", ".join(CHANNEL_PRESETS)}')
+    if not isinstance(preset, str) or preset not in CHANNEL_PRESETS:
+        raise CommError(f'{where}.preset = {shown(preset)}: allowed '
+                        f'{", ".join(CHANNEL_PRESETS)}')
     base = CHANNEL_PRESETS[preset]
     body = {k: v for k, v in data.items() if k not in ('preset', 'name')}
     spec = _typed(ChannelSpec, body, _CHANNEL_RULES, where, base)
     name = data.get('name', preset if not body else f'{preset}+custom')
-    spec = replace(spec, name=str(name))
+    if not (isinstance(name, str) and _NAME.fullmatch(name)):
+        raise CommError(f'{where}.name = {shown(name)}: allowed 1-64 letters, digits and '
+                        '_ . + -')
+    spec = replace(spec, name=name)
     if spec.access == 'tdma' and spec.slot_s <= spec.airtime_s:
         raise CommError(f'{where}.slot_s = {spec.slot_s:g}: allowed more than the airtime '
                         f'{spec.airtime_s:g} s (8 frame_bytes / bit_rate_bps + preamble_s)')
@@ -363,7 +372,7 @@ def parse_channel(data: Any, where: str = 'communication.channel') -> ChannelSpe
 
 def _vehicle(v: Any, n: int, where: str) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= n:
-        raise CommError(f'{where} = {v!r}: allowed a vehicle index 1..{n}')
+        raise CommError(f'{where} = {shown(v)}: allowed a vehicle index 1..{n}')
     return v
 
 
@@ -375,20 +384,26 @@ def parse_communication(data: Any, n_vehicles: int) -> CommSpec:
     n = n_vehicles
     directed = data.get('directed', False)
     if not isinstance(directed, bool):
-        raise CommError(f'{where}.directed = {directed!r}: allowed true or false')
+        raise CommError(f'{where}.directed = {shown(directed)}: allowed true or false')
     raw_edges = data.get('edges', [])
     if not isinstance(raw_edges, list):
-        raise CommError(f'{where}.edges = {raw_edges!r}: allowed a list of [i, j] or '
+        raise CommError(f'{where}.edges = {shown(raw_edges)}: allowed a list of [i, j] or '
                         '[i, j, weight]')
     edges = []
+    seen: dict[tuple[int, int], int] = {}
     for k, e in enumerate(raw_edges):
         w = f'{where}.edges[{k}]'
         if not isinstance(e, list) or len(e) not in (2, 3):
-            raise CommError(f'{w} = {e!r}: allowed [i, j] or [i, j, weight]')
+            raise CommError(f'{w} = {shown(e)}: allowed [i, j] or [i, j, weight]')
         a, b = _vehicle(e[0], n, w + '[0]'), _vehicle(e[1], n, w + '[1]')
         if a == b:
-            raise CommError(f'{w} = {e!r}: a vehicle cannot be its own neighbour')
+            raise CommError(f'{w} = {shown(e)}: a vehicle cannot be its own neighbour')
         weight = _num(e[2], w + '[2]', lambda x: x > 0, 'a weight > 0') if len(e) == 3 else 1.0
+        pair = (a, b) if directed else (min(a, b), max(a, b))
+        if pair in seen:  # at most one edge a pair: n (n - 1) of them, however long the list
+            raise CommError(f'{w} = {shown(e)}: the same pair as {where}.edges[{seen[pair]}]; '
+                            'allowed one edge per pair (its weight sums the links)')
+        seen[pair] = k
         edges.append((a, b, weight))
     raw_pinned = data.get('pinned')
     if raw_pinned is None or raw_pinned == [] or raw_pinned == {}:
@@ -400,14 +415,17 @@ def parse_communication(data: Any, n_vehicles: int) -> CommSpec:
             pinned[_vehicle(v, n, f'{where}.pinned[{k}]')] = 1.0
     elif isinstance(raw_pinned, Mapping):
         for k, v in raw_pinned.items():
-            i = _vehicle(int(k) if isinstance(k, str) and k.isdigit() else k, n,
-                         f'{where}.pinned key')
-            pinned[i] = _num(v, f'{where}.pinned[{i}]', lambda x: x > 0, 'a gain b_i > 0')
+            at = key_path(f'{where}.pinned', k)
+            digits = isinstance(k, str) and re.fullmatch(r'[0-9]{1,9}', k)
+            i = _vehicle(int(k) if digits else k, n, f'{at} (the key)')
+            if i in pinned:
+                raise CommError(f'{at}: uuv_{i} is pinned twice; allowed one gain per vehicle')
+            pinned[i] = _num(v, at, lambda x: x > 0, 'a gain b_i > 0')
     else:
-        raise CommError(f'{where}.pinned = {raw_pinned!r}: allowed {{i: b_i}} or a list')
+        raise CommError(f'{where}.pinned = {shown(raw_pinned)}: allowed {{i: b_i}} or a list')
     frame = data.get('formation_frame', 'world')
     if frame not in ('world', 'heading'):
-        raise CommError(f'{where}.formation_frame = {frame!r}: allowed world or heading')
+        raise CommError(f'{where}.formation_frame = {shown(frame)}: allowed world or heading')
     b = data.get('broadcast', {})
     _keys(b, set(_BROADCAST_RULES), f'{where}.broadcast')
     broadcast = _typed(BroadcastSpec, b, _BROADCAST_RULES, f'{where}.broadcast',
@@ -424,11 +442,16 @@ def parse_communication(data: Any, n_vehicles: int) -> CommSpec:
 
 def _unreachable(spec: CommSpec) -> list[int]:
     """Return the vehicles no information from a pinned vehicle can reach."""
+    hears: dict[int, set[int]] = {j: set() for j in range(1, spec.n_vehicles + 1)}
+    for a, b, _ in spec.edges:  # one pass (listeners() is O(n E) a call: n^2 E for the BFS)
+        hears[a].add(b)
+        if not spec.directed:
+            hears[b].add(a)
     informed = set(spec.pinned)
     queue = deque(informed)
     while queue:
         j = queue.popleft()
-        for i in spec.listeners(j):
+        for i in hears[j]:
             if i not in informed:
                 informed.add(i)
                 queue.append(i)

@@ -6,16 +6,19 @@ recorder and the offline analysis agree on; ``/mission/config`` carries it as
 JSON so a bag describes itself. Top-level keys (all optional; the defaults give
 the paper's 3-vehicle case):
 
-* ``name``: str.
-* ``vehicles``: list of {``eta0``: [x, y, psi] (m, m, rad, world ENU),
+* ``name``: str, 1-64 letters, digits and ``_ . + -`` (it names the default run folder).
+* ``vehicles``: list of at most :data:`MAX_VEHICLES` {``eta0``: [x, y, psi] (m, m, rad, world ENU),
   ``nu0``: [u, v, r] (m/s, m/s, rad/s, body FLU), ``offset``: [dx, dy, dpsi]
   world-frame formation offset (m, m, rad)}.
 * ``disturbance_delta``: delta of tau_w = delta sin(t) cos(t) (N, N m), >= 0.
 * ``mass_scale``: true inertia = nominal x this (> 0), e.g. 1.1 for +10 %.
-* ``duration_s``: simulated seconds (> 0); default the whole path.
-* ``sample_period_s``: the sample period of plant and controllers (s), in (0, 1].
-* ``path``: {line_m, radius_m, speed_mps, start}: the S-path (:class:`SPath`).
-* ``plant_substep_s``: RK4 step (s), at most the sample period.
+* ``duration_s``: simulated seconds, in (0, :data:`MAX_DURATION_S`]; default the whole path.
+* ``sample_period_s``: the sample period of plant and controllers (s), in [1e-6, 1], a whole
+  number of nanoseconds.
+* ``path``: {line_m, radius_m, speed_mps, start}: the S-path (:class:`SPath`), which may take
+  at most :data:`MAX_PATH_S` to run.
+* ``plant_substep_s``: RK4 step (s), at most the sample period and at least
+  1 / :data:`MAX_SUBSTEPS` of it.
 * ``saturate``: bool, apply the actuator limits (default true).
 * ``link``: {drop_probability in [0, 1), delay_s >= 0, seed}: wrench channel model.
 * ``communication``: leader-follower consensus over an acoustic channel
@@ -26,6 +29,12 @@ the paper's 3-vehicle case):
   before anything starts.
 
 Units: SI throughout (m, s, rad, N, N m); frames REP-103 (world ENU, body FLU).
+
+A refusal is one :class:`MissionError` line that names the field by its path in the document
+(``vehicles[1].eta0[0]``), the value and what is allowed; so is a file that cannot be read or
+parsed (:func:`read_mission_file`). Numbers are read as YAML 1.2 has them: ``1e-5`` is a
+number (YAML 1.1, PyYAML's default, reads it as a string), so the JSON the launcher writes
+reads back as it was written.
 """
 
 from __future__ import annotations
@@ -33,13 +42,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 import math
 from pathlib import Path
+import re
 from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
 
 from .comms import CommSpec, parse_communication
-from .schema import check_keys, MissionError
+from .schema import check_keys, key_path, MAX_SEED, MissionError, shown
 from .schema import number as _number
 
 __all__ = [
@@ -56,6 +66,12 @@ __all__ = [
     'path_samples',
     'PATH_SAMPLE_S',
     'PATH_MARGIN_S',
+    'MAX_VEHICLES',
+    'MAX_DURATION_S',
+    'MAX_PATH_S',
+    'MAX_SUBSTEPS',
+    'MAX_FILE_BYTES',
+    'MAX_DEPTH',
 ]
 
 PATH_SAMPLE_S = 0.1
@@ -64,28 +80,105 @@ PATH_SAMPLE_S = 0.1
 PATH_MARGIN_S = 10.0
 """The path is sampled this long past the mission end, so controllers never extrapolate."""
 
+# What a valid document may ask for. Each cap is what one machine's graph can run, with the
+# reason beside it; above it the loader refuses (exit 2) instead of starting what cannot work.
+MAX_VEHICLES = 100
+"""Most vehicles a mission may have. Each controller is a process with its own DDS participant
+(unless composed), and the DDS port mapping gives one domain on one Linux host room for about
+120 participants (ROS 2 docs, "About Domain ID", participant constraints): 100 leave room for
+the plant, reference, recorder and a few viewers (echo_topic). Memory agrees: about 45 MB PSS
+per controller process (docs/speed.md), 4.5 GB for 100."""
 
-def _vec3(value: Any, where: str) -> tuple[float, float, float]:
+MAX_DURATION_S = 1e9
+"""Longest mission (s), about 31.7 years: stamps carry int32 seconds (builtin_interfaces/Time,
+the CDR the plant packs), which end at 2**31 s; 1e9 s keeps the path's margin and a delayed
+link far inside them."""
+
+MAX_PATH_S = 10000.0
+"""Longest S-path (its length over its speed, s): /reference/path carries a pose every
+PATH_SAMPLE_S of it (to the mission end or the end of the S, whichever is first) in one latched
+message, 100000 poses (about 8 MB) at this cap; the paper's S takes 154 s."""
+
+MAX_SUBSTEPS = 1000
+"""Most RK4 sub-steps per sample (sample_period_s / plant_substep_s): the plant integrates
+every sub-step in Python (about 50 us each for 3 vehicles), so 1000 make one sample cost tens
+of milliseconds; the paper's mission uses 4."""
+
+MIN_SAMPLE_PERIOD_S = 1e-6
+"""Shortest sample period (s). Plant, controllers and channel count samples in integer
+nanoseconds (the stamps' unit), so the period must be a whole number of them; from 1 us on,
+the period's float rounding stays far below a nanosecond over any mission."""
+
+MAX_FILE_BYTES = 1 << 20
+"""Largest scenario file read (bytes): the 30-vehicle consensus scenario is 4 kB, and PyYAML
+(pure Python) takes seconds per megabyte, so a bigger file is a mistake, not a mission."""
+
+MAX_DEPTH = 10
+"""Deepest nesting of a scenario file (collections within collections). A valid document
+nests 4 levels at most (``communication.edges[k][0]``); a deeper one is refused before
+PyYAML's recursive composer runs out of stack."""
+
+MAX_POSITION_M = 5e5
+"""Farthest position (m, from the world origin in x or y) a mission may state or imply: starts,
+offsets, the path's start and extent, and where its reference runs by the mission end. The
+controllers reject odometry beyond 1e6 m as corrupt (controller_node.ABSURD_POSITION_M), so
+a mission keeps to half of that; at the path's default 1 m/s that is 5.8 days."""
+
+MAX_SPEED_MPS = 50.0
+"""Fastest initial surge/sway and path speed (m/s): torpedo speed. At 50 m/s the model's
+damping gives about 1.2e3 m/s^2, inside the controllers' corrupt-acceleration check (1e4)."""
+
+MAX_YAW_RATE = 10.0
+"""Fastest initial yaw rate and reference turn rate (rad/s)."""
+
+MAX_ANGLE = 2 * math.pi
+"""Largest |heading| of a start or an offset (rad): more is a mistake (degrees?)."""
+
+_NAME = re.compile(r'[A-Za-z0-9_.+-]{1,64}')
+"""A mission name: it becomes part of the default run folder (runs/<date>-<time>_<name>)."""
+
+
+def _within(limit: float, unit: str):
+    return (lambda x: abs(x) <= limit, f'a number in [-{limit:g}, {limit:g}] {unit}')
+
+
+_POSE = (_within(MAX_POSITION_M, 'm'), _within(MAX_POSITION_M, 'm'),
+         (lambda x: abs(x) <= MAX_ANGLE, 'a number in [-2 pi, 2 pi] rad'))
+_TWIST = (_within(MAX_SPEED_MPS, 'm/s'), _within(MAX_SPEED_MPS, 'm/s'),
+          _within(MAX_YAW_RATE, 'rad/s'))
+
+
+def _vec3(value: Any, where: str, rules=_POSE) -> tuple[float, float, float]:
     if not (isinstance(value, (list, tuple)) and len(value) == 3):
-        raise MissionError(f'{where} = {value!r}: allowed a list of 3 finite numbers')
-    out = []
-    for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise MissionError(f'{where} = {value!r}: allowed a list of 3 finite numbers')
-        out.append(float(v))
-    return tuple(out)  # type: ignore[return-value]
+        raise MissionError(f'{where} = {shown(value)}: allowed a list of 3 finite numbers')
+    return tuple(  # type: ignore[return-value]
+        _number(v, f'{where}[{k}]', *rules[k]) for k, v in enumerate(value)
+    )
+
+
+def _whole_ns(x: float) -> bool:
+    return abs(x * 1e9 - round(x * 1e9)) < 1e-3
 
 
 _SCALARS = {
-    'disturbance_delta': (lambda x: x >= 0, '>= 0'),
-    'mass_scale': (lambda x: x > 0, '> 0'),
-    'duration_s': (lambda x: x > 0, '> 0 s'),
-    'sample_period_s': (lambda x: 0 < x <= 1.0, 'in (0, 1] s'),
+    # Up to 12.5 times the 800 N actuator limit: the plant's accelerations stay far inside the
+    # controllers' corrupt-acceleration check (1e4 m/s^2).
+    'disturbance_delta': (lambda x: 0 <= x <= 1e4, 'in [0, 1e4] N'),
+    # A true inertia 10 times off the nominal is another vehicle, not a model error.
+    'mass_scale': (lambda x: 0.1 <= x <= 10, 'in [0.1, 10]'),
+    'duration_s': (lambda x: 0 < x <= MAX_DURATION_S, f'in (0, {MAX_DURATION_S:g}] s'),
+    'sample_period_s': (lambda x: MIN_SAMPLE_PERIOD_S <= x <= 1.0 and _whole_ns(x),
+                        f'in [{MIN_SAMPLE_PERIOD_S:g}, 1] s, a whole number of nanoseconds'),
     'plant_substep_s': (lambda x: x > 0, '> 0 s'),
 }
 """The mission's scalar keys: (test, what is allowed)."""
 
-_SEED = (lambda x: float(x).is_integer() and x >= 0, 'an integer >= 0')
+
+def _span(top: float, unit: str):
+    return (lambda x: 0 <= x <= top, f'in [0, {top:g}] {unit}')
+
+
+_SEED = (lambda x: float(x).is_integer() and 0 <= x <= MAX_SEED, 'an integer in 0..2**53')
 _NONNEG = (lambda x: x >= 0, '>= 0')
 
 
@@ -239,12 +332,17 @@ class SPath:
 _SECTIONS = {
     'link': (LinkSpec, {'drop_probability': (lambda x: 0 <= x < 1, 'in [0, 1)'),
                         'delay_s': (lambda x: x >= 0, '>= 0 s'), 'seed': _SEED}),
-    'noise': (NoiseSpec, {**{f.name: _NONNEG for f in fields(NoiseSpec) if f.name != 'seed'},
-                          'seed': _SEED}),
-    'current': (CurrentSpec, {'speed_mps': (lambda x: x >= 0, '>= 0 m/s'),
+    # Ten standard deviations of each stay far inside the controllers' corrupt-measurement
+    # checks (1e6 m, 1e3 m/s and rad/s, 1e4 m/s^2).
+    'noise': (NoiseSpec, {'position_m': _span(1e3, 'm'), 'heading_rad': _span(math.pi, 'rad'),
+                          'velocity_mps': _span(10, 'm/s'), 'yaw_rate_radps': _span(10, 'rad/s'),
+                          'acceleration_mps2': _span(100, 'm/s^2'),
+                          'yaw_acceleration_radps2': _span(100, 'rad/s^2'), 'seed': _SEED}),
+    # The strongest tidal races run at about 5 m/s; a period under 1 s is a wave, not a current.
+    'current': (CurrentSpec, {'speed_mps': _span(10, 'm/s'),
                               'direction_rad': (lambda _: True, 'a finite number (rad)'),
                               'variation': (lambda x: 0 <= x < 1, 'in [0, 1)'),
-                              'period_s': (lambda x: x > 0, '> 0 s')}),
+                              'period_s': (lambda x: x >= 1, '>= 1 s')}),
 }
 """The mission's sub-mappings: key -> (dataclass, {field: (test, what is allowed)})."""
 
@@ -287,6 +385,31 @@ class Mission:
     gains: Any = field(default_factory=lambda: MappingProxyType({}))
     """The controller's section, as given (validated by uuv_ft_controller)."""
 
+    def __post_init__(self) -> None:
+        # The launcher sets duration_s from an option (--duration) after loading: checked here.
+        d = self.duration_s
+        if d is not None:
+            ok, allowed = _SCALARS['duration_s']
+            _number(d, 'duration_s', ok, allowed)
+        reach = self.reach_m()
+        if reach > MAX_POSITION_M:
+            p = self.path
+            rest = reach - p.speed_mps * self.mission_duration_s
+            longest = max(0.0, (MAX_POSITION_M - rest) / p.speed_mps)
+            where = 'path' if d is None else f'duration_s = {d:g}'
+            raise MissionError(
+                f'{where}: the reference runs {reach:.3g} m from the origin by the mission end, '
+                f'beyond MAX_POSITION_M = {MAX_POSITION_M:g} m (controllers reject positions '
+                f'beyond 1e6 m); allowed a duration of at most {longest:.6g} s at '
+                f'path.speed_mps = {p.speed_mps:g}')
+
+    def reach_m(self) -> float:
+        """Return a bound on |x|, |y| of any vehicle's reference (m) over the mission."""
+        p = self.path
+        off = max((max(abs(v.offset[0]), abs(v.offset[1])) for v in self.vehicles), default=0.0)
+        return (max(abs(p.start[0]), abs(p.start[1])) + p.line_m + 4 * p.radius_m
+                + p.speed_mps * self.mission_duration_s + off)
+
     @property
     def n_vehicles(self) -> int:
         return len(self.vehicles)
@@ -311,6 +434,9 @@ class Mission:
 
     def with_vehicles(self, n: int):
         """Return the same mission with n vehicles (default starts and offsets)."""
+        if not 1 <= n <= MAX_VEHICLES:
+            raise MissionError(f'vehicles = {shown(n)}: allowed 1..{MAX_VEHICLES} (the DDS '
+                               'participants one machine can hold, MAX_VEHICLES)')
         if n == self.n_vehicles:
             return self
         if self.communication is not None:
@@ -360,15 +486,22 @@ class Mission:
         top = {f.name for f in fields(Mission)}
         check_keys(data, top, '')
         kw: dict[str, Any] = {}
-        for key, typ, allowed in (('name', str, 'a string'), ('saturate', bool, 'true or false')):
-            if key in data:
-                if not isinstance(data[key], typ):
-                    raise MissionError(f'{key} = {data[key]!r}: allowed {allowed}')
-                kw[key] = data[key]
+        if 'name' in data:
+            if not (isinstance(data['name'], str) and _NAME.fullmatch(data['name'])):
+                raise MissionError(f'name = {shown(data["name"])}: allowed 1-64 letters, digits '
+                                   'and _ . + - (it names the default run folder)')
+            kw['name'] = data['name']
+        if 'saturate' in data:
+            if not isinstance(data['saturate'], bool):
+                raise MissionError(f'saturate = {shown(data["saturate"])}: allowed true or false')
+            kw['saturate'] = data['saturate']
         if 'vehicles' in data:
             vs = data['vehicles']
             if not isinstance(vs, list) or not vs:
-                raise MissionError(f'vehicles = {vs!r}: allowed a non-empty list of vehicles')
+                raise MissionError(f'vehicles = {shown(vs)}: allowed a non-empty list of vehicles')
+            if len(vs) > MAX_VEHICLES:
+                raise MissionError(f'vehicles: {len(vs)} listed; allowed at most {MAX_VEHICLES} '
+                                   '(the DDS participants one machine can hold, MAX_VEHICLES)')
             specs = []
             for i, v in enumerate(vs):
                 where = f'vehicles[{i}]'
@@ -380,7 +513,7 @@ class Mission:
                 specs.append(
                     VehicleSpec(
                         eta0=_vec3(v['eta0'], f'{where}.eta0'),
-                        nu0=_vec3(v.get('nu0', [0, 0, 0]), f'{where}.nu0'),
+                        nu0=_vec3(v.get('nu0', [0, 0, 0]), f'{where}.nu0', _TWIST),
                         offset=_vec3(v.get('offset', [0, 0, 0]), f'{where}.offset'),
                     )
                 )
@@ -389,29 +522,35 @@ class Mission:
             if data.get(key) is not None:
                 kw[key] = _number(data[key], key, ok, allowed)
         if 'gains' in data:
-            if not isinstance(data['gains'], Mapping):
-                raise MissionError(f'gains = {data["gains"]!r}: allowed a mapping')
-            if 'sample_period_s' in data['gains']:
-                raise MissionError(
-                    "gains.sample_period_s: the sample period is the mission's; "
-                    'allowed sample_period_s at the top level'
-                )
-            kw['gains'] = MappingProxyType(dict(data['gains']))
+            kw['gains'] = _gains_section(data['gains'])
         if 'path' in data:
             p = data['path']
             check_keys(p, {'line_m', 'radius_m', 'speed_mps', 'start'}, 'path')
             pk: dict[str, Any] = {}
-            for k in ('line_m', 'radius_m', 'speed_mps'):
+            for k, top, unit in (('line_m', MAX_POSITION_M, 'm'),
+                                 ('radius_m', MAX_POSITION_M, 'm'),
+                                 ('speed_mps', MAX_SPEED_MPS, 'm/s')):
                 if k in p:
-                    pk[k] = _number(p[k], f'path.{k}', lambda x: x > 0, '> 0')
+                    pk[k] = _number(p[k], f'path.{k}', lambda x, t=top: 0 < x <= t,
+                                    f'in (0, {top:g}] {unit}')
             if 'start' in p:
                 st = p['start']
                 if not (isinstance(st, list) and len(st) == 2):
-                    raise MissionError(f'path.start = {st!r}: allowed [x, y] in m')
+                    raise MissionError(f'path.start = {shown(st)}: allowed [x, y] in m')
                 pk['start'] = tuple(
-                    _number(x, 'path.start', lambda _: True, 'finite numbers') for x in st
+                    _number(x, f'path.start[{k}]', *_POSE[k]) for k, x in enumerate(st)
                 )
-            kw['path'] = SPath(**pk)
+            path = SPath(**pk)
+            if path.speed_mps > MAX_YAW_RATE * path.radius_m:
+                raise MissionError(
+                    f'path.radius_m = {path.radius_m:g}: allowed at least speed_mps / '
+                    f'{MAX_YAW_RATE:g} = {path.speed_mps / MAX_YAW_RATE:g} m (a turn rate of at '
+                    f'most {MAX_YAW_RATE:g} rad/s)')
+            if not path.duration_s <= MAX_PATH_S:
+                raise MissionError(
+                    f'path: the S takes {path.duration_s:.3g} s (2 line_m + 2 pi radius_m over '
+                    f'speed_mps); allowed at most {MAX_PATH_S:g} s (MAX_PATH_S)')
+            kw['path'] = path
         for key, (spec, rules) in _SECTIONS.items():
             if key in data:
                 section = data[key]
@@ -430,6 +569,11 @@ class Mission:
             raise MissionError(
                 f'plant_substep_s = {substep}: allowed at most sample_period_s = {period}'
             )
+        if period / substep > MAX_SUBSTEPS:
+            raise MissionError(
+                f'plant_substep_s = {substep:g}: allowed at least sample_period_s / '
+                f'{MAX_SUBSTEPS} = {period / MAX_SUBSTEPS:g} s (MAX_SUBSTEPS RK4 steps a sample)'
+            )
         return kw
 
     @classmethod
@@ -437,23 +581,141 @@ class Mission:
         return cls(**cls.fields_from_mapping(data))
 
 
-def read_mission_file(path: str | Path) -> dict[str, Any]:
-    """Return the top-level mapping of a scenario YAML file (MissionError: a one-line reason)."""
+def _gains_section(gains: Any) -> Mapping[str, Any]:
+    """
+    Return the gains section, checked as far as the mission can: uuv_ft_controller owns it.
+
+    The mission checks what the controller's checks take for granted: string keys, and numbers
+    a float can hold (an integer beyond 1.8e308 would crash a finite-number test).
+    """
+    if not isinstance(gains, Mapping):
+        raise MissionError(f'gains = {shown(gains)}: allowed a mapping')
+    for k, v in gains.items():
+        where = key_path('gains', k)
+        if not isinstance(k, str):
+            raise MissionError(f'{where}: unknown key; allowed a gain name (a string)')
+        for sub, x in ([(where, v)] if not isinstance(v, list) else
+                       [(f'{where}[{i}]', x) for i, x in enumerate(v)]):
+            if isinstance(x, int) and not isinstance(x, bool) and not -1e308 < x < 1e308:
+                raise MissionError(f'{sub} = {shown(x)}: allowed a finite number')
+    if 'sample_period_s' in gains:
+        raise MissionError(
+            "gains.sample_period_s: the sample period is the mission's; "
+            'allowed sample_period_s at the top level'
+        )
+    return MappingProxyType(dict(gains))
+
+
+def _loader():
+    """
+    Return a PyYAML SafeLoader class that names paths, limits depth and reads 1e-5 as a number.
+
+    Built on first use (PyYAML is imported only by the nodes that read a file). The composer
+    keeps the path of every node (``vehicles[1].eta0[0]``) so that the constructor's refusals
+    name it; nesting beyond MAX_DEPTH is refused before the recursive composer overflows.
+    """
+    global _LOADER
+    if _LOADER is not None:
+        return _LOADER
     import yaml
 
-    p = Path(path)
-    if not p.is_file():
-        raise MissionError(f'scenario file {str(p)!r}: not found')
+    class Loader(yaml.SafeLoader):
+        def __init__(self, stream):
+            super().__init__(stream)
+            self.paths: list[str] = []
+            self.node_path: dict[int, str] = {}
+
+        def compose_node(self, parent, index):
+            where = self.paths[-1] if self.paths else ''
+            if parent is None:
+                path = ''
+            elif isinstance(index, int):
+                path = f'{where}[{index}]'
+            elif isinstance(index, yaml.ScalarNode):
+                path = key_path(where, index.value)
+            else:  # a mapping key, or a value under a key that is itself a collection
+                path = f'{where or "the scenario"} (a key)'
+            if len(self.paths) > MAX_DEPTH:
+                raise MissionError(f'{path}: nested more than {MAX_DEPTH} levels deep; allowed '
+                                   f'at most {MAX_DEPTH} (MAX_DEPTH)')
+            self.paths.append(path)
+            try:
+                node = super().compose_node(parent, index)
+            finally:
+                self.paths.pop()
+            self.node_path.setdefault(id(node), path)
+            return node
+
+        def construct_int(self, node):
+            try:
+                return self.construct_yaml_int(node)
+            except ValueError:  # beyond str -> int's 4300 digits
+                where = self.node_path.get(id(node)) or 'the scenario'
+                raise MissionError(f'{where} = an integer of {len(node.value)} characters: '
+                                   'allowed a finite number') from None
+
+    Loader.add_constructor('tag:yaml.org,2002:int', Loader.construct_int)
+    # YAML 1.2 floats: an exponent without a dot or a sign (1e-5, 2E3) is a number, as JSON
+    # writes it; YAML 1.1 (PyYAML's resolver) reads it as a string.
+    Loader.add_implicit_resolver(
+        'tag:yaml.org,2002:float',
+        re.compile(r'^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$'),
+        list('-+0123456789.'),
+    )
+    _LOADER = Loader
+    return Loader
+
+
+_LOADER = None
+
+
+def parse_mission_text(text: str, label: str = 'scenario') -> Any:
+    """Return the YAML document ``text`` as Python data (MissionError: a one-line reason)."""
+    import yaml
+
+    loader = _loader()(text)
     try:
-        data = yaml.safe_load(p.read_text())
+        return loader.get_single_data()
     except yaml.YAMLError as err:
         mark = getattr(err, 'problem_mark', None)
-        where = f' at line {mark.line + 1}' if mark is not None else ''
-        raise MissionError(f'scenario file {str(p)!r}: not valid YAML{where}') from err
+        problem = getattr(err, 'problem', None) or ''
+        if isinstance(err, yaml.reader.ReaderError):
+            where = f' at character {err.position}'
+            problem = f'character #x{err.character:04x} is not allowed'
+        else:
+            where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        why = f': {shown(problem)[1:-1]}' if problem else ''
+        raise MissionError(f'{label}: not valid YAML{where}{why}') from None
+    finally:
+        loader.dispose()
+
+
+def read_mission_file(path: str | Path) -> dict[str, Any]:
+    """Return the top-level mapping of a scenario YAML file (MissionError: a one-line reason)."""
+    p = Path(path)
+    label = f'scenario file {str(p)!r}'
+    if not p.is_file():  # False for a NUL byte in the path too
+        why = 'not a regular file' if p.exists() else 'not found'
+        raise MissionError(f'{label}: {why}')
+    try:
+        with p.open('rb') as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+    except OSError as err:  # no permission, a folder that vanished
+        raise MissionError(f'{label}: cannot be read ({err.strerror or err})') from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise MissionError(f'{label}: larger than {MAX_FILE_BYTES} bytes; allowed at most '
+                           f'{MAX_FILE_BYTES} (MAX_FILE_BYTES)')
+    try:
+        text = raw.decode('utf-8-sig')
+    except UnicodeDecodeError as err:
+        raise MissionError(f'{label}: not UTF-8 text (byte 0x{raw[err.start]:02x} at offset '
+                           f'{err.start})') from None
+    data = parse_mission_text(text, label)
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
-        raise MissionError(f'scenario file {str(p)!r}: allowed a YAML mapping at top level')
+        raise MissionError(f'{label}: allowed a YAML mapping at top level, not '
+                           f'{type(data).__name__}')
     return data
 
 
