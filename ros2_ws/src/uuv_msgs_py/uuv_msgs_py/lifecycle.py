@@ -12,6 +12,11 @@ The life of a node process, written once: build, spin (or run), stop, report, ex
 * :func:`run_node`: init, build (bad input: one line, exit 2), spin or run until
   the end or a signal, then ``finish`` each node (reports, files) with further
   signals ignored, shut down, and print the one-line cause of a failure last.
+* A full disk (ENOSPC, EDQUOT) is a failure like any other, not a crash: a node whose
+  report, log or output cannot be written ends with :attr:`ExitCode.DISK_FULL` and one
+  line naming the file (:func:`write_failure`), never a traceback; every node's ``finish``
+  is still attempted, and a stderr that cannot be written itself is given up silently
+  (the exit status still says it).
 * :func:`emit` / :func:`parse_status`: nodes report progress to the launcher as
   one JSON object per stdout line, not prose.
 """
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import enum
+import errno
 import json
 import math
 import os
@@ -49,6 +55,9 @@ __all__ = [
     'ignore_further_signals',
     'stopped_by_shutdown',
     'status_word',
+    'is_disk_full',
+    'write_failure',
+    'say',
 ]
 
 
@@ -64,6 +73,8 @@ class ExitCode(enum.IntEnum):
     """The mission ran to its end, but a controller died (its vehicle got zero thrust)."""
     NOT_READY = 4
     """The plant gave up waiting for the readiness hand-shake."""
+    DISK_FULL = 5
+    """A write failed on a full disk (or quota): the bag, a report or a log; one line names it."""
     INTERRUPTED = 130
     """SIGINT."""
     TERMINATED = 143
@@ -143,7 +154,30 @@ def status_word(code: int) -> str:
         ExitCode.INTERRUPTED: 'interrupted',
         ExitCode.TERMINATED: 'interrupted',
         ExitCode.BAD_INPUT: 'bad_input',
+        ExitCode.DISK_FULL: 'disk_full',
     }.get(code, 'failed')
+
+
+DISK_FULL_ERRNOS = (errno.ENOSPC, errno.EDQUOT)
+"""The errno values of a full disk: no space left, disk quota exceeded."""
+
+
+def is_disk_full(err: BaseException) -> bool:
+    """Return True if ``err`` is an OSError saying the disk (or the user's quota) is full."""
+    return isinstance(err, OSError) and err.errno in DISK_FULL_ERRNOS
+
+
+def write_failure(err: OSError, what: str = '') -> str:
+    """
+    Return the one-line cause of a failed write: ``disk full: cannot write FILE (reason)``.
+
+    ``what`` names what was being written (e.g. ``its report``) when ``err`` has no file
+    name; anything but a full disk reads ``write failed: ...``.
+    """
+    head = 'disk full' if is_disk_full(err) else 'write failed'
+    target = err.filename if err.filename is not None else what
+    reason = err.strerror or type(err).__name__
+    return f'{head}: cannot write {target} ({reason})' if target else f'{head} ({reason})'
 
 
 class ExecutorKind(enum.Enum):
@@ -183,8 +217,23 @@ class NodeFailure(Exception):
 
 
 def emit(event: str, **fields: Any) -> None:
-    """One structured status line on stdout for the launcher: ``{"event": ..., ...}``."""
-    print(json.dumps({'event': event, **fields}), flush=True)
+    """
+    One structured status line on stdout for the launcher: ``{"event": ..., ...}``.
+
+    Written with one ``write`` (line and newline together): the launcher reads a node's
+    stdout and stderr from one pipe, and a line is never split by a line of the other.
+    """
+    sys.stdout.write(json.dumps({'event': event, **fields}) + '\n')
+    sys.stdout.flush()
+
+
+def say(line: str) -> None:
+    """Write ``line`` to stderr in one write; give up silently if stderr cannot be written."""
+    try:
+        sys.stderr.write(line + '\n')
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a full disk under a redirected stderr, a closed pipe
+        pass
 
 
 def parse_status(line: str) -> dict | None:
@@ -238,6 +287,35 @@ def stopped_by_shutdown(err: BaseException) -> bool:
     )
 
 
+def _finish_all(nodes, finish, code: ExitCode, name: str) -> tuple[ExitCode, list[str]]:
+    """
+    Run ``finish(node, code)`` for every node; return the exit code and the failures' lines.
+
+    A failure of one node's finish does not skip the others'. An OSError's line names the
+    node's ``report_path`` when the error itself names no file. A full disk makes the code
+    DISK_FULL; another write error makes an OK code FAILURE; a NodeFailure sets its code
+    unless the run had already failed otherwise.
+    """
+    lines: list[str] = []
+    for node in nodes:
+        try:
+            finish(node, code)
+        except NodeFailure as err:
+            lines.append(f'{name}: {err}')
+            if err.code == ExitCode.DISK_FULL or code in (
+                    ExitCode.OK, ExitCode.INTERRUPTED, ExitCode.TERMINATED):
+                code = err.code
+        except OSError as err:
+            # A write error names no file; every node of this project keeps its report's.
+            report = getattr(node, 'report_path', '')
+            lines.append(f'{name}: {write_failure(err, f"its report {report}".strip())}')
+            if is_disk_full(err):
+                code = ExitCode.DISK_FULL
+            elif code == ExitCode.OK:
+                code = ExitCode.FAILURE
+    return code, lines
+
+
 def run_node(
     make: Callable[[], Any],
     name: str,
@@ -258,7 +336,12 @@ def run_node(
       :class:`NodeFailure` to end with a code and a one-line cause.
     * ``on_signal``: the exit code when SIGINT/SIGTERM ends the run (spinning
       nodes are stopped by the launcher this way, so OK by default).
-    * ``finish(node, code)`` runs for each node with signals ignored.
+    * ``finish(node, code)`` runs for each node with signals ignored, every one of them even
+      if one fails. An OSError it raises (a report that cannot be written) is one line
+      (:func:`write_failure`) and, on a full disk, exit :attr:`ExitCode.DISK_FULL`; a
+      :class:`NodeFailure` it raises sets the code and the cause, as one from ``run`` does.
+    * An OSError of a full disk raised by ``run`` is exit DISK_FULL with one line, no
+      traceback (any other unexpected error keeps its traceback, then one line).
     * A failure's one-line cause is the last line written to stderr.
     * ``exit_process``: once every ``finish`` has run (reports written, files closed) the
       process ends at once with the exit status (``os._exit``), without tearing the DDS
@@ -276,7 +359,7 @@ def run_node(
         try:
             built = make()
         except bad_input as err:
-            print(f'{name}: {err}', file=sys.stderr)
+            say(f'{name}: {err}')
             code = ExitCode.BAD_INPUT
             return int(code)
         nodes = list(built) if isinstance(built, (list, tuple)) else [built]
@@ -295,18 +378,25 @@ def run_node(
     except Exception as err:  # rclpy raises on publish once a signal has shut the context down
         if stopped_by_shutdown(err):
             code = on_signal
+        elif is_disk_full(err):
+            code, cause = ExitCode.DISK_FULL, f'{name}: {write_failure(err)}'
         else:
-            traceback.print_exc()
+            try:
+                traceback.print_exc()
+            except (OSError, ValueError):
+                pass
             code, cause = ExitCode.FAILURE, f'{name}: failed: {type(err).__name__}: {err}'
     finally:
         ignore_further_signals()
-        for node in nodes:
-            finish(node, code)
-        if cause:
-            print(cause, file=sys.stderr, flush=True)
+        code, late = _finish_all(nodes, finish, code, name)
+        for line in late + ([cause] if cause else []):
+            say(line)
         if exit_process:
-            sys.stdout.flush()
-            sys.stderr.flush()
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    stream.flush()
+                except (OSError, ValueError):
+                    pass
             os._exit(int(code))
         for node in nodes:
             node.destroy_node()
