@@ -27,6 +27,19 @@ Writing (:class:`BagWriter`)
     QoS profiles and silently drops the messages of a channel whose profiles differ, so
     both are generated from one call of :func:`qos_metadata`.
 
+Write errors (a full disk)
+    The MCAP file is written without a user-space buffer (:class:`_RecordStream`): every
+    write mcap makes is whole records and goes to the OS at once, so the writer knows which
+    records are on disk. The first OSError (ENOSPC, EDQUOT, EIO, ...) ends the bag: the file
+    is cut back to the end of its last complete record (freeing the partial one), a file
+    that holds no complete chunk is removed, no metadata.yaml is written (it would count
+    lost messages), and :class:`BagWriteError` says, in one line, when it happened and up
+    to which bag time the bag is kept (the latest stamp in a complete chunk;
+    :attr:`BagWriteError.kept_ns`, :attr:`BagWriteError.kept_messages`). What is on disk
+    is then a killed writer's bag: :func:`read_bag` reads it as partial, :func:`repair_bag`
+    rewrites it complete. A failure while closing (summary, metadata.yaml) keeps every
+    message: the data section is complete.
+
 Repair (:func:`repair_bag`)
     :func:`read_bag` of every topic, rewritten by :class:`BagWriter` into a complete bag.
 """
@@ -34,11 +47,12 @@ Repair (:func:`repair_bag`)
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import errno
 import functools
 from pathlib import Path
 import shutil
 import struct
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, BinaryIO, Callable, Mapping, Sequence
 
 from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Footer, Message, Schema
@@ -59,6 +73,7 @@ except ImportError:
 
 __all__ = [
     'BagError',
+    'BagWriteError',
     'RawBag',
     'read_bag',
     'repair_bag',
@@ -103,6 +118,104 @@ _CUT = (McapError, struct.error, ValueError, zstandard.ZstdError, RuntimeError)
 
 class BagError(ValueError):
     """The bag cannot be used; the message is one line: the path, the problem, what is allowed."""
+
+
+class BagWriteError(Exception):
+    """
+    Writing the bag failed (a full disk, another OSError); the writer wrote nothing after it.
+
+    ``path``: the file being written; ``errno``/``strerror``: the OS error; ``failed_ns``: the
+    latest bag time handed to the writer when it failed; ``kept_ns``: the latest bag time in
+    a complete chunk on disk (None: no message reached the disk); ``kept_messages``: how
+    many messages the bag on disk holds; ``closing``: the failure came while closing the bag
+    (summary or metadata.yaml), every message is then kept. The message is one line.
+    """
+
+    def __init__(self, path: Path, err: OSError, failed_ns: int | None, kept_ns: int | None,
+                 kept_messages: int, closing: bool) -> None:
+        self.path = Path(path)
+        self.errno = err.errno
+        self.strerror = err.strerror or type(err).__name__
+        self.failed_ns = failed_ns
+        self.kept_ns = kept_ns
+        self.kept_messages = kept_messages
+        self.closing = closing
+        super().__init__(self.line())
+
+    @property
+    def disk_full(self) -> bool:
+        """Return True if the disk (or the user's quota) is full."""
+        return self.errno in (errno.ENOSPC, errno.EDQUOT)
+
+    def line(self) -> str:
+        """Return the line: ``disk full at t = T s, bag kept up to t = K s (N messages; ...)``."""
+        head = 'disk full' if self.disk_full else 'write error'
+        at = ('before the first message' if self.failed_ns is None
+              else f'at t = {self.failed_ns * 1e-9:.3f} s')
+        at += ' (closing the bag)' if self.closing else ''
+        if self.kept_ns is None:
+            kept = 'nothing of the bag kept (no complete chunk on disk'
+        else:
+            kept = (f'bag kept up to t = {self.kept_ns * 1e-9:.3f} s '
+                    f'({self.kept_messages} messages')
+        return f'{head} {at}, {kept}; {self.path}: {self.strerror})'
+
+
+class _RecordStream:
+    """
+    The MCAP writer's output: each ``write`` goes to the OS at once, whole, or raises.
+
+    mcap's Writer hands over whole records per write (a chunk, its message indexes, the
+    summary, ...), so :attr:`good` (bytes of the writes that completed) is the end of the
+    last complete record, and :attr:`chunks` counts the Chunk records (opcode 0x06) on
+    disk; ``on_chunk`` is called after each. A short write (a disk filling up) is
+    continued until the OS raises. ``raw``: a binary file object (unbuffered).
+    """
+
+    def __init__(self, raw: BinaryIO, on_chunk: Callable[[], None]) -> None:
+        self.raw = raw
+        self.good = 0
+        self.chunks = 0
+        self._on_chunk = on_chunk
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast('B')
+        done = 0
+        while done < len(view):
+            n = self.raw.write(view[done:])
+            if not n:  # no progress without an error: refuse to spin
+                raise OSError(errno.EIO, 'write made no progress', str(getattr(
+                    self.raw, 'name', '')))
+            done += n
+        self.good += done
+        if done and view[0] == 0x06:
+            self.chunks += 1
+            self._on_chunk()
+        return done
+
+    def tell(self) -> int:
+        return self.good
+
+    def flush(self) -> None:
+        """Nothing is buffered here; the bytes are already in the OS."""
+
+    def cut(self) -> None:
+        """Cut the file back to the end of its last complete record (frees a partial one)."""
+        try:
+            self.raw.truncate(self.good)
+        except (OSError, ValueError):
+            pass
+
+    def close(self) -> None:
+        try:
+            self.raw.close()
+        except OSError:
+            pass
+
+
+def _open_new(path: Path) -> BinaryIO:
+    """Create ``path`` (must not exist), unbuffered: the writer's default opener."""
+    return open(path, 'xb', buffering=0)
 
 
 @functools.lru_cache(maxsize=1)
@@ -400,8 +513,17 @@ def read_bag(path: str | Path, wanted: Wanted | None = None) -> RawBag:
             )
         note = 'metadata.yaml is missing; the .mcap file(s) were read directly'
     out = RawBag()
+    unreadable: list[str] = []
     for p in mcaps:
-        out.merge(_read_mcap_file(p, wanted))
+        try:
+            out.merge(_read_mcap_file(p, wanted))
+        except BagError as err:  # e.g. the last file of a split bag, cut before its first chunk
+            if len(mcaps) == 1:
+                raise
+            unreadable.append(f'{p.name} skipped ({one_line(err)})')
+    if unreadable and not any(out.data.values()) and not out.topics:
+        raise BagError(f'{path}: no readable .mcap file ({unreadable[0]}); nothing to read')
+    out.partial_reasons += unreadable
     if out.partial_reasons:
         out.partial_reasons.insert(0, note)
     else:
@@ -419,7 +541,8 @@ class BagWriter:
     ``folder`` must not exist (it is created, parents included); the MCAP file is
     ``folder/<folder name>.mcap``. Chunks are zstd-compressed with a CRC, so a damaged
     chunk is detected when a killed writer's bag is recovered. Raises BagError (one line)
-    if the folder exists or cannot be created.
+    if the folder exists or cannot be created, :class:`BagWriteError` if its first file
+    cannot be written.
 
     Split bags, as rosbag2's ``--max-bag-size`` / ``--max-bag-duration`` make them:
     with ``max_bytes`` or ``max_duration_ns`` the files are ``<folder name>_0.mcap``,
@@ -429,6 +552,12 @@ class BagWriter:
     ``max_duration_ns`` of bag time. Each file is a complete MCAP file with every
     schema and channel; metadata.yaml lists them all, and readers (rosbags, this module's
     :func:`read_bag`) read the folder as one bag.
+
+    Write errors: the first OSError raises :class:`BagWriteError` (from :meth:`write`,
+    :meth:`flush` or :meth:`close`) and ends the bag as the module docstring says; it is
+    kept in :attr:`failure`, and later calls write nothing (``write`` raises it again,
+    ``close`` returns). ``opener(path)`` creates each MCAP file (an unbuffered binary file
+    object; default: :func:`_open_new`; tests pass one that runs out of space).
     """
 
     def __init__(
@@ -440,6 +569,7 @@ class BagWriter:
         typestore=None,
         max_bytes: int | None = None,
         max_duration_ns: int | None = None,
+        opener: Callable[[Path], BinaryIO] | None = None,
     ) -> None:
         self.folder = Path(folder)
         try:
@@ -449,6 +579,8 @@ class BagWriter:
                 f'{self.folder}: exists; allowed a folder path that does not exist yet'
             ) from None
         except OSError as err:
+            if err.errno in (errno.ENOSPC, errno.EDQUOT):
+                raise BagWriteError(self.folder, err, None, None, 0, closing=False) from None
             raise BagError(
                 f'{self.folder}: cannot create ({err.strerror}); allowed a folder '
                 f'path in a writable place'
@@ -465,15 +597,24 @@ class BagWriter:
         self._files: list[dict[str, Any]] = []  # metadata.yaml 'files' of the closed files
         self._t_min: int | None = None
         self._t_max: int | None = None
+        self._count = 0  # messages handed to mcap
+        self._kept_ns: int | None = None  # latest bag time in a complete chunk on disk
+        self._kept_count = 0
+        self._opener = opener or _open_new
+        self.failure: BagWriteError | None = None
         self.closed = False
-        self._open_file(0)
+        try:
+            self._open_file(0)
+        except OSError as err:
+            raise self._fail(err, closing=False) from None
 
     def _open_file(self, index: int) -> None:
         """Start MCAP file ``index`` with every schema and channel registered so far."""
         self._index = index
         name = f'{self.folder.name}_{index}.mcap' if self.split else f'{self.folder.name}.mcap'
         self.path = self.folder / name
-        self._file = self.path.open('xb')
+        self._file = None
+        self._file = _RecordStream(self._opener(self.path), self._chunk_on_disk)
         self._mcap = McapWriter(self._file, chunk_size=self._chunk_size,
                                 compression=self._compression)
         self._mcap.start(profile='ros2')  # rosbags' reader insists on the profile 'ros2'
@@ -504,6 +645,30 @@ class BagWriter:
         self._mcap.finish()
         self._file.close()
         self._files.append(self._open_file_entry())
+
+    def _chunk_on_disk(self) -> None:
+        """Note that a chunk reached the disk: every message handed to mcap so far is kept."""
+        self._kept_ns, self._kept_count = self._t_max, self._count
+
+    def _fail(self, err: OSError, closing: bool) -> BagWriteError:
+        """End the bag on ``err``: cut the open file back to its complete records; the error."""
+        if self._file is not None:
+            self._file.cut()
+            self._file.close()
+            if not self._file.chunks and not closing:
+                try:  # nothing of it is readable: free its space
+                    self.path.unlink()
+                except OSError:
+                    pass
+        self.closed = True
+        self.failure = BagWriteError(self.path, err, self._t_max, self._kept_ns,
+                                     self._kept_count, closing)
+        return self.failure
+
+    @property
+    def kept_ns(self) -> int | None:
+        """Return the latest bag time in a complete chunk on disk (None: none yet)."""
+        return self._kept_ns
 
     @property
     def files(self) -> list[Path]:
@@ -560,14 +725,29 @@ class BagWriter:
         return cid
 
     def write(self, channel: int, t_ns: int, data: bytes) -> None:
-        """Add a serialized message on ``channel``, bag timestamp ``t_ns`` (log = publish time)."""
-        if self.split and self._file_count and (
-            (self.max_bytes and self._file_bytes >= self.max_bytes)
-            or (self.max_duration_ns and t_ns - self._file_t0 >= self.max_duration_ns)
-        ):
-            self._close_file()
-            self._open_file(self._index + 1)
-        self._mcap.add_message(channel, log_time=t_ns, data=data, publish_time=t_ns)
+        """
+        Add a serialized message on ``channel``, bag timestamp ``t_ns`` (log = publish time).
+
+        Raises :class:`BagWriteError` if the bag cannot be written (or could not before).
+        """
+        if self.failure is not None:
+            raise self.failure
+        try:
+            if self.split and self._file_count and (
+                (self.max_bytes and self._file_bytes >= self.max_bytes)
+                or (self.max_duration_ns and t_ns - self._file_t0 >= self.max_duration_ns)
+            ):
+                self._close_file()
+                self._file = None  # complete and closed: nothing to cut if the next one fails
+                self._open_file(self._index + 1)
+            self._account(channel, t_ns, data)
+            self._mcap.add_message(channel, log_time=t_ns, data=data, publish_time=t_ns)
+        except OSError as err:
+            raise self._fail(err, closing=False) from None
+
+    def _account(self, channel: int, t_ns: int, data: bytes) -> None:
+        """Count a message before mcap gets it (a chunk it completes then includes it)."""
+        self._count += 1
         self._file_count += 1
         self._file_bytes += len(data)
         if self._file_t0 is None:
@@ -587,9 +767,14 @@ class BagWriter:
         Close the open chunk (if it holds messages) and push the file to the OS.
 
         The bytes are then in the kernel's page cache: they survive a SIGKILL of this
-        process, not a power cut (that would take an fsync).
+        process, not a power cut (that would take an fsync). Raises :class:`BagWriteError`.
         """
-        self._mcap.flush()
+        if self.failure is not None:
+            raise self.failure
+        try:
+            self._mcap.flush()
+        except OSError as err:
+            raise self._fail(err, closing=False) from None
 
     def _info(self, files: list[dict[str, Any]]) -> dict[str, Any]:
         count = sum(t['message_count'] for t in self._topics)
@@ -611,10 +796,27 @@ class BagWriter:
         }
 
     def close(self) -> None:
-        """Write the last chunk, the MCAP summary and footer, then metadata.yaml (atomically)."""
+        """
+        Write the last chunk, the MCAP summary and footer, then metadata.yaml (atomically).
+
+        Raises :class:`BagWriteError` if that fails (the data section is then complete up to
+        the last chunk written); after an earlier failure it writes nothing and returns.
+        """
         if self.closed:
             return
+        tmp = self.folder / 'metadata.yaml.tmp'
+        try:
+            self._close_bag(tmp)
+        except OSError as err:
+            if tmp.exists():
+                try:
+                    tmp.unlink()
+                except OSError:
+                    pass
+            raise self._fail(err, closing=True) from None
         self.closed = True
+
+    def _close_bag(self, tmp: Path) -> None:
         if not self.split:
             self._mcap.flush()
             # As rosbag2 and rosbags do: the same metadata inside the MCAP file (for a split
@@ -624,7 +826,6 @@ class BagWriter:
                                     {'serialized_metadata': _dump_yaml(info).strip()})
         self._close_file()
         info = self._info(self._files)
-        tmp = self.folder / 'metadata.yaml.tmp'
         tmp.write_text(_dump_yaml({'rosbag2_bagfile_information': info}))
         tmp.replace(self.folder / 'metadata.yaml')
 
@@ -653,8 +854,10 @@ def repair_bag(src: str | Path, dst: str | Path) -> dict[str, int]:
 
     For a bag whose recorder was killed (no metadata.yaml, no MCAP summary) every complete
     chunk is kept, with the messages' bag timestamps (the recorder's: their header
-    stamps) and the topics' QoS profiles. Returns the messages written per topic; raises
-    BagError (one line) if nothing is readable or ``dst`` exists.
+    stamps) and the topics' QoS profiles; so is a bag whose recorder stopped on a full disk
+    (the same, cut back to its last complete record). Returns the messages written per
+    topic; raises BagError (one line) if nothing is readable or ``dst`` exists, and
+    BagWriteError if ``dst`` cannot be written (a full disk: nothing of ``dst`` is left).
     """
     src, dst = Path(src), Path(dst)
     if dst.exists():
@@ -669,7 +872,11 @@ def repair_bag(src: str | Path, dst: str | Path) -> dict[str, int]:
             f'chunk); allowed a bag whose schemas are readable'
         )
     counts = {topic: len(raw.data.get(topic, [])) for topic in raw.topics}
-    writer = BagWriter(dst)
+    try:
+        writer = BagWriter(dst)
+    except BagWriteError:
+        shutil.rmtree(dst, ignore_errors=True)
+        raise
     try:
         channel = {
             topic: writer.add_connection(topic, msgtype, raw.qos.get(topic, ()))
