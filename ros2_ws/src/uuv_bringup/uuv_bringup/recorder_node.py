@@ -25,6 +25,15 @@ SIGKILL) at most the last ``flush_every_s`` of messages are lost. Such a bag has
 no metadata.yaml and no MCAP summary: ``scripts/analyze_bag.py`` reads it as
 partial, and ``scripts/repair_bag.py BAG`` rewrites it into a complete bag.
 
+A full disk (or any write error). The writer ends the bag at its first OSError
+(:class:`uuv_bringup.bag_io.BagWriteError`: the file is cut back to its last complete
+record, no metadata.yaml). The recorder then writes nothing more, says so on stdout as a
+status line for the launcher (``{"event": "bag_failed", "t_s": ..., "kept_s": ...}``,
+:func:`uuv_msgs_py.lifecycle.emit`) and ends with exit status 5 (DISK_FULL; 1 for another
+write error) and one line: ``recorder: disk full at t = 3.710 s, bag kept up to t =
+1.240 s (N messages; FILE: No space left on device)``. Its report, if it can still be
+written, holds the same under ``bag_failure``.
+
 Parameters (all read once at start, so read-only; ``ros2 param describe
 /recorder NAME`` shows their descriptions and ranges): ``bag`` (folder to
 create), ``vehicles`` (>= 1), ``report`` (JSON file, '' = none),
@@ -45,9 +54,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from uuv_msgs_py import names, qos
 from uuv_msgs_py.cdr import stamp_from_cdr
-from uuv_msgs_py.lifecycle import declare_parameters, Param, run_node
+from uuv_msgs_py.lifecycle import (declare_parameters, emit, ExitCode, NodeFailure, Param,
+                                   run_node, say, write_failure)
 
-from .bag_io import BagError, BagWriter, qos_profile
+from .bag_io import BagError, BagWriteError, BagWriter, qos_profile
 
 _INT64_MAX = 2**63 - 1
 """Largest ROS 2 integer parameter (int64): no upper limit on the fleet size."""
@@ -104,6 +114,8 @@ class RecorderNode(Node):
         if not bag:
             raise ValueError('parameter bag: empty; allowed a folder path that does not exist yet')
         self.report_path = v['report']
+        self.failure: BagWriteError | None = None
+        self.failure_raised = False  # its NodeFailure has ended the run
         try:
             self.writer = BagWriter(
                 Path(bag),
@@ -111,6 +123,9 @@ class RecorderNode(Node):
                 max_duration_ns=int(v['max_bag_duration_s'] * 1e9) or None)
         except BagError as err:
             raise ValueError(f'parameter bag: {err}') from None
+        except BagWriteError as err:
+            self._failed(err)
+            raise self.failure_exit() from None
         self.counts: dict[str, int] = {}
         self.closed = False
         # The latched topics first; the streams only once all three are in the bag. The plant
@@ -146,9 +161,13 @@ class RecorderNode(Node):
         return True
 
     def _write(self, channel: int, topic: str, msgtype: str, data: bytes) -> None:
-        if self.closed:
+        if self.closed or self.failure is not None:
             return
-        self.writer.write(channel, stamp_from_cdr(data, msgtype), data)
+        try:
+            self.writer.write(channel, stamp_from_cdr(data, msgtype), data)
+        except BagWriteError as err:
+            self._failed(err)
+            return
         self.counts[topic] += 1
         now = time.monotonic()
         if now >= self._next_flush:
@@ -157,22 +176,63 @@ class RecorderNode(Node):
 
     def flush(self) -> None:
         """Close the open MCAP chunk and push the file to the OS (survives a SIGKILL of us)."""
-        self.writer.flush()
+        if self.failure is not None:
+            return
+        try:
+            self.writer.flush()
+        except BagWriteError as err:
+            self._failed(err)
+
+    def _failed(self, err: BagWriteError) -> None:
+        """Stop writing the bag after a write error, and tell the launcher (a status line)."""
+        self.failure = err
+        emit('bag_failed', disk_full=err.disk_full, closing=err.closing,
+             t_s=None if err.failed_ns is None else err.failed_ns * 1e-9,
+             kept_s=None if err.kept_ns is None else err.kept_ns * 1e-9,
+             kept_messages=err.kept_messages, file=str(err.path), error=err.strerror,
+             line=err.line())
+
+    def failure_exit(self) -> NodeFailure:
+        """Return the NodeFailure that ends the recorder after a write error (exit 5 or 1)."""
+        self.failure_raised = True
+        code = ExitCode.DISK_FULL if self.failure.disk_full else ExitCode.FAILURE
+        return NodeFailure(code, self.failure.line())
 
     def close(self) -> None:
         if not self.closed:
             self.closed = True
-            self.writer.close()
+            try:
+                self.writer.close()
+            except BagWriteError as err:
+                self._failed(err)
+        report_error = None
         if self.report_path:
-            Path(self.report_path).write_text(
-                json.dumps({'node': '/recorder', 'written': self.counts}, indent=1)
-            )
+            rep = {'node': '/recorder', 'written': self.counts}
+            if self.failure is not None:
+                f = self.failure
+                rep['bag_failure'] = {
+                    'line': f.line(), 'disk_full': f.disk_full, 'file': str(f.path),
+                    't_s': None if f.failed_ns is None else f.failed_ns * 1e-9,
+                    'kept_s': None if f.kept_ns is None else f.kept_ns * 1e-9,
+                    'kept_messages': f.kept_messages}
+            try:
+                Path(self.report_path).write_text(json.dumps(rep, indent=1))
+            except OSError as err:
+                report_error = err
+        if self.failure is not None and not self.failure_raised:
+            if report_error is not None:  # named first; the bag's failure is the last line
+                say(f'recorder: {write_failure(report_error, f"its report {self.report_path}")}')
+            raise self.failure_exit()
+        if report_error is not None:
+            raise report_error
 
 
 def _spin(nodes, ex) -> None:
     node = nodes[0]
     while rclpy.ok():
         ex.spin_once(timeout_sec=0.05)
+        if node.failure is not None:  # the bag ended on a write error: so does the recorder
+            raise node.failure_exit()
         if node.subscribe_streams():
             # New subscriptions: hand the node to the executor again so it sees them.
             ex.remove_node(node)
