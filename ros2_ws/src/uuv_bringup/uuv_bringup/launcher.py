@@ -7,11 +7,24 @@ so the bag misses nothing. When the plant ends, controllers and reference get
 SIGINT, then the recorder (which closes the bag). SIGINT/SIGTERM to the
 launcher is forwarded to every child; children also get SIGTERM if the
 launcher itself dies (PR_SET_PDEATHSIG), so no orphans remain.
+
+Logs. Every child's stdout and stderr come to the launcher through one pipe; the
+launcher writes them to ``logs/<node>.log``, keeps each node's last lines in memory (so
+the cause of a failure is known even when its log cannot be written) and reads the
+nodes' status lines (:func:`uuv_msgs_py.lifecycle.emit`) from it.
+
+A full disk. The run's folder may fill up (the bag, logs, reports all live there). The
+recorder then stops the bag at its last complete chunk and says so (a ``bag_failed``
+status line); the launcher stops every node and ends with exit status 5
+(``ExitCode.DISK_FULL``) and, last on stderr, ``run_fleet: recorder: disk full at t = T
+s, bag kept up to t = K s ...`` with the repair command. A node that cannot write its
+report, and a log that lost lines, are named on a line each; nothing is a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+from collections import deque
 import ctypes
 from dataclasses import replace
 import datetime as _dt
@@ -30,7 +43,7 @@ from uuv_ft_controller.gains import ControllerGains, GainsError
 from uuv_ft_controller.scenario import load_scenario, Scenario, ScenarioError
 from uuv_ft_controller.slice import slice_for
 from uuv_msgs_py import names
-from uuv_msgs_py.lifecycle import ExitCode, parse_status
+from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, parse_status, write_failure
 
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
@@ -47,6 +60,8 @@ END_STOP_TIMEOUT_S = 15.0
 DEFAULT_ACK_TIMEOUT_S = 5.0
 MAX_DOMAIN_ID = 232
 """Largest ROS_DOMAIN_ID ROS 2 accepts (the DDS port mapping, REP 2005 / ROS 2 docs)."""
+TAIL_LINES = 50
+"""Lines of each node's output (status lines aside) the launcher keeps in memory."""
 
 
 class UsageError(Exception):
@@ -197,7 +212,26 @@ def _pdeathsig():
         pass
 
 
+def _write_all(f, data: bytes) -> None:
+    """Write ``data`` to the unbuffered file ``f`` whole (a short write is continued)."""
+    view = memoryview(data)
+    while view:
+        n = f.write(view)
+        if not n:
+            raise OSError(0, 'write made no progress')
+        view = view[n:]
+
+
 class Child:
+    """
+    One node process; its stdout and stderr (one pipe) are read by a thread of the launcher.
+
+    Each line goes to ``log_path`` (a line that cannot be written, e.g. on a full disk, is
+    counted in :attr:`lost_lines`, and a marker says where lines are missing once writing
+    works again), non-status lines into :attr:`tail`, status lines (JSON) into
+    :attr:`events` by event name and to ``on_status``.
+    """
+
     def __init__(
         self,
         name: str,
@@ -206,7 +240,7 @@ class Child:
         env: dict,
         logdir: Path,
         namespace: str | None = None,
-        pipe_stdout: bool = False,
+        on_status=None,
         pre_args: list[str] | None = None,
     ) -> None:
         self.name = name
@@ -219,16 +253,55 @@ class Child:
                 v = 'true' if v else 'false'
             args += ['-p', f'{k}:={v}']
         self.log_path = logdir / f'{name.strip("/").replace("/", "_")}.log'
-        self.log = open(self.log_path, 'w')
+        self.log = open(self.log_path, 'wb', buffering=0)
+        self.tail: deque[str] = deque(maxlen=TAIL_LINES)
+        self.events: dict[str, dict] = {}
+        self.log_error: OSError | None = None
+        self.lost_lines = 0
+        self._missing = 0  # lines lost since the last one written
+        self._on_status = on_status
         self.proc = subprocess.Popen(
             args,
             env=env,
-            stdout=subprocess.PIPE if pipe_stdout else self.log,
-            stderr=self.log,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
             preexec_fn=_pdeathsig,
-            text=True,
         )
+        self._reader = threading.Thread(target=self._pump, name=f'{name} output', daemon=True)
+        self._reader.start()
+
+    def _pump(self) -> None:
+        for raw in self.proc.stdout:
+            self._log(raw)
+            line = raw.decode('utf-8', 'replace').strip()
+            if not line:
+                continue
+            status = parse_status(line)
+            if status is None:
+                self.tail.append(line)
+                continue
+            self.events[status['event']] = status
+            if self._on_status is not None:
+                self._on_status(status)
+
+    def _log(self, data: bytes) -> None:
+        if self._missing:
+            why = self.log_error.strerror if self.log_error else 'write error'
+            data = f'[run_fleet: {self._missing} line(s) lost here: {why}]\n'.encode() + data
+        try:
+            _write_all(self.log, data)
+        except (OSError, ValueError) as err:  # ValueError: the log was closed (the very end)
+            if self.log_error is None and isinstance(err, OSError):
+                self.log_error = err
+            self._missing += 1
+            self.lost_lines += 1
+            return
+        self._missing = 0
+
+    def finish_output(self, timeout: float = 2.0) -> None:
+        """Wait (up to ``timeout``) until every line the process wrote has been read."""
+        self._reader.join(timeout)
 
     def poll(self):
         return self.proc.poll()
@@ -256,11 +329,10 @@ class Child:
         return f'{head}: {cause}' if cause else head
 
     def last_error(self) -> str:
-        try:
-            lines = [ln.strip() for ln in self.log_path.read_text().splitlines() if ln.strip()]
-        except OSError:
-            return ''
-        return lines[-1] if lines else ''
+        """Return the last line the process wrote, status lines aside ('' if none)."""
+        if self.proc.poll() is not None:
+            self.finish_output(0.5)  # an ended process: its last lines may still be in the pipe
+        return self.tail[-1] if self.tail else ''
 
 
 def _stop(children: list[Child], timeout: float = STOP_TIMEOUT_S) -> None:
@@ -281,18 +353,17 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
     # Logs and reports live in a work folder during the run and move into the bag folder at the end
     # (rosbags' Writer creates the bag folder itself and refuses an existing one).
     work = Path(tempfile.mkdtemp(prefix=f'.{out.name}.', dir=out.parent))
+    try:
+        scenario_file, slice_dir = _prepare(work, sc)
+    except OSError as err:  # a full disk before anything started: nothing is left behind
+        shutil.rmtree(work, ignore_errors=True)
+        if not is_disk_full(err):
+            raise
+        print(f'run_fleet: {write_failure(err)}; nothing started; allowed --out on a disk '
+              'with free space', file=sys.stderr)
+        return ExitCode.DISK_FULL
     logdir = work / 'logs'
     repdir = work / 'reports'
-    logdir.mkdir()
-    repdir.mkdir()
-    scenario_file = work / 'scenario.json'
-    scenario_file.write_text(json.dumps(sc.to_dict(), indent=1))
-    # Each controller gets only its slice of the mission (uuv_ft_controller.slice).
-    slice_dir = work / 'slices'
-    slice_dir.mkdir()
-    for i in range(1, sc.n_vehicles + 1):
-        (slice_dir / f'{names.vehicle_name(i)}_slice.json').write_text(
-            json.dumps(slice_for(sc, i).to_dict(), indent=1))
     record = not ns.no_record
     lockstep = not ns.real_time
     bag = out
@@ -305,6 +376,18 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         f'{"lockstep" if lockstep else f"real time x{ns.rate_factor:g}"}, '
         f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, out {out}'
     )
+
+    def on_plant_status(status: dict) -> None:
+        if status['event'] == 'progress' and not quiet:
+            t, total = status['t_s'], status['total_s']
+            print(
+                f'run_fleet: progress t={t:.2f} of {total:.2f} s '
+                f'({100.0 * t / max(total, 1e-9):.0f}%), '
+                f'real-time factor {status["real_time_factor"]:.1f}',
+                flush=True,
+            )
+        elif status['event'] == 'ready':
+            say('run_fleet: all nodes ready, mission started')
 
     children: list[Child] = []
     interrupted = {'sig': None}
@@ -388,34 +471,12 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             },
             env,
             logdir,
-            pipe_stdout=True,
+            on_status=on_plant_status,
         )
         children.append(plant)
 
-        lines: list[str] = []
-
-        def pump():
-            for line in plant.proc.stdout:
-                plant.log.write(line)
-                plant.log.flush()
-                lines.append(line)
-                status = parse_status(line)
-                if status is None:
-                    continue
-                if status['event'] == 'progress' and not quiet:
-                    t, total = status['t_s'], status['total_s']
-                    print(
-                        f'run_fleet: progress t={t:.2f} of {total:.2f} s '
-                        f'({100.0 * t / max(total, 1e-9):.0f}%), '
-                        f'real-time factor {status["real_time_factor"]:.1f}',
-                        flush=True,
-                    )
-                elif status['event'] == 'ready':
-                    say('run_fleet: all nodes ready, mission started')
-
-        th = threading.Thread(target=pump, daemon=True)
-        th.start()
         died: dict[str, str] = {}  # node name -> how it ended
+        bag_failed = False
         while plant.poll() is None:
             if interrupted['sig'] is not None:
                 break
@@ -423,6 +484,11 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
                 if c is not plant and c.poll() is not None and c.name not in died:
                     died[c.name] = c.why()
                     say(f'run_fleet: /{c.name} exited early: {died[c.name]}')
+            # The bag cannot be written (or a node hit a full disk): the run cannot succeed.
+            bag_failed = (recorder is not None and 'bag_failed' in recorder.events) or any(
+                c.poll() == ExitCode.DISK_FULL for c in children if c is not plant)
+            if bag_failed:
+                break
             time.sleep(0.05)
         if interrupted['sig'] is not None:
             name = signal.Signals(interrupted['sig']).name
@@ -430,20 +496,29 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             _stop([plant] + controllers + [reference])
             if recorder:
                 _stop([recorder])
-            th.join(1.0)
+            plant.finish_output(1.0)
             return (
                 ExitCode.INTERRUPTED
                 if interrupted['sig'] == signal.SIGINT
                 else ExitCode.TERMINATED
             )
-        plant_code = plant.wait(1.0)
-        th.join(1.0)
-        time.sleep(0.3)  # let the last wrench/trigger messages reach the recorder
-        # A normal end: nodes write their reports on the way out; with many processes on few
-        # cores that can take longer than the 2 s an interrupt allows.
-        _stop(controllers + [reference], END_STOP_TIMEOUT_S)
-        if recorder:
-            _stop([recorder], END_STOP_TIMEOUT_S)
+        if bag_failed:
+            say('run_fleet: a write failed (see below), stopping every node')
+            _stop([plant] + controllers + [reference], END_STOP_TIMEOUT_S)
+            if recorder:
+                _stop([recorder], END_STOP_TIMEOUT_S)
+            plant_code = plant.proc.returncode
+        else:
+            plant_code = plant.wait(1.0)
+            plant.finish_output(1.0)
+            time.sleep(0.3)  # let the last wrench/trigger messages reach the recorder
+            # A normal end: nodes write their reports on the way out; with many processes on
+            # few cores that can take longer than the 2 s an interrupt allows.
+            _stop(controllers + [reference], END_STOP_TIMEOUT_S)
+            if recorder:
+                _stop([recorder], END_STOP_TIMEOUT_S)
+        for c in children:
+            c.finish_output()
         for c in children:
             if (
                 c.poll() is not None
@@ -453,19 +528,102 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             ):
                 died[c.name] = c.why()
                 say(f'run_fleet: /{c.name} ended with {died[c.name]}')
-        return _summarise(sc, out, bag if record else None, repdir, plant, plant_code, died, quiet)
+        failed = _write_failures(children, recorder, out)
+        return _summarise(sc, out, bag if record else None, repdir, plant, plant_code, died, quiet,
+                          failed)
+    except OSError as err:  # a log could not even be created: the disk is full
+        if not is_disk_full(err):
+            raise
+        print(f'run_fleet: {write_failure(err)}; every node stopped; allowed --out on a disk '
+              'with free space', file=sys.stderr)
+        return ExitCode.DISK_FULL
     finally:
         for c in children:
             if c.poll() is None:
                 c.proc.kill()
                 c.proc.wait()
+            c.finish_output()
             c.log.close()
         for s, h in old.items():
             signal.signal(s, h)
-        out.mkdir(parents=True, exist_ok=True)
-        for item in work.iterdir():
-            shutil.move(str(item), str(out / item.name))
-        work.rmdir()
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            for item in work.iterdir():
+                shutil.move(str(item), str(out / item.name))
+            work.rmdir()
+        except OSError as err:  # renames need no space; this is for another disk or worse
+            print(f'run_fleet: the logs and reports stay in {work}: {write_failure(err)}',
+                  file=sys.stderr)
+
+
+def _write_json(path: Path, obj) -> None:
+    """Write ``obj`` as JSON to ``path``; an OSError names the file (a full disk's does not)."""
+    try:
+        path.write_text(json.dumps(obj, indent=1))
+    except OSError as err:
+        raise OSError(err.errno, err.strerror, str(path)) from None
+
+
+def _prepare(work: Path, sc: Scenario) -> tuple[Path, Path]:
+    """Write what the nodes read into ``work``: the scenario and each controller's slice."""
+    (work / 'logs').mkdir()
+    (work / 'reports').mkdir()
+    scenario_file = work / 'scenario.json'
+    _write_json(scenario_file, sc.to_dict())
+    # Each controller gets only its slice of the mission (uuv_ft_controller.slice).
+    slice_dir = work / 'slices'
+    slice_dir.mkdir()
+    for i in range(1, sc.n_vehicles + 1):
+        _write_json(slice_dir / f'{names.vehicle_name(i)}_slice.json', slice_for(sc, i).to_dict())
+    return scenario_file, slice_dir
+
+
+def _strip_node_name(line: str) -> str:
+    """Return a node's cause line without its leading ``name: `` (the launcher names it)."""
+    head, sep, rest = line.partition(': ')
+    return rest if sep and head and ' ' not in head else line
+
+
+def _write_failures(children: list[Child], recorder: Child | None, out: Path
+                    ) -> tuple[list[str], bool, bool]:
+    """
+    Return what failed to be written: (lines for stderr, any write failure, a full disk).
+
+    A node that ended with DISK_FULL is named with its cause (its last line); the logs that
+    lost lines are named with how many, on one line; the recorder's ``bag_failed`` status
+    gives the last line, with the time of the failure, how far the bag is kept and how to
+    repair it.
+    """
+    lines: list[str] = []
+    disk = False
+    event = recorder.events.get('bag_failed') if recorder is not None else None
+    for c in children:
+        if c.proc.returncode == ExitCode.DISK_FULL and not (c is recorder and event):
+            cause = _strip_node_name(c.last_error()) or 'disk full (status 5)'
+            lines.append(f'run_fleet: /{c.name}: {cause}')
+            disk = True
+    lossy = [c for c in children if c.lost_lines]
+    if lossy:
+        errors = [c.log_error for c in lossy if c.log_error is not None]
+        why = errors[0].strerror if errors else 'write error'
+        lines.append(f'run_fleet: logs: {sum(c.lost_lines for c in lossy)} line(s) not written '
+                     f'({why}): ' + ', '.join(f'{c.log_path.name} {c.lost_lines}' for c in lossy))
+        disk = disk or any(is_disk_full(e) for e in errors)
+    if event is not None:
+        disk = disk or bool(event.get('disk_full'))
+        head = 'disk full' if event.get('disk_full') else f'write error ({event.get("error")})'
+        t, kept = event.get('t_s'), event.get('kept_s')
+        at = 'before the first message' if t is None else f'at t = {t:.3f} s'
+        if event.get('closing'):
+            at += ' (closing the bag)'
+        if kept is None:
+            what = 'nothing of the bag kept (no complete chunk reached the disk)'
+        else:
+            what = (f'bag kept up to t = {kept:.3f} s ({event.get("kept_messages")} messages); '
+                    f'repair it: python scripts/repair_bag.py {out} --out NEW (NEW on a disk '
+                    'with free space)')
+        lines.append(f'run_fleet: recorder: {head} {at}, {what}')
+    return lines, bool(lines), disk
 
 
 def _load(path: Path) -> dict | None:
@@ -475,13 +633,16 @@ def _load(path: Path) -> dict | None:
         return None
 
 
-def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet) -> int:
+def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed) -> int:
     rep_plant = _load(repdir / 'plant.json') or {}
     dead = list(rep_plant.get('dead_controllers', []))
     rows = []
     for i in range(1, sc.n_vehicles + 1):
         vn = names.vehicle_name(i)
-        r = _load(repdir / f'{vn}_controller.json') or {}
+        r = _load(repdir / f'{vn}_controller.json')
+        if r is None:  # not written (a full disk, a killed node): nothing to show
+            rows.append(None)
+            continue
         samples = r.get('samples', 0)
         ev = r.get('events', 0)
         rows.append(
@@ -501,7 +662,11 @@ def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet) -> int:
             f'{"final |e| m":>12} {"min IET s":>10} {"mean IET s":>10}'
         )
         fmt = lambda v, f: '-' if v is None else format(v, f)  # noqa: E731
-        for vn, ev, s, ratio, fe, mn, mean in rows:
+        for i, row in enumerate(rows, start=1):
+            if row is None:
+                print(f'{names.vehicle_name(i):8} (no report)')
+                continue
+            vn, ev, s, ratio, fe, mn, mean = row
             print(
                 f'{vn:8} {ev:11d} {s:8d} {ratio:12.3f} {fmt(fe, "12.4f")} '
                 f'{fmt(mn, "10.3f")} {fmt(mean, "10.3f")}'
@@ -521,6 +686,11 @@ def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet) -> int:
     if plant_code == ExitCode.BAD_INPUT:
         print(f'run_fleet: the plant refused the scenario: {plant.last_error()}', file=sys.stderr)
         return ExitCode.BAD_INPUT
+    lines, write_failed, disk_full = failed
+    if write_failed:  # the bag, a report or a log is incomplete: said before anything else
+        for line in lines:
+            print(line, file=sys.stderr)
+        return ExitCode.DISK_FULL if disk_full else ExitCode.FAILURE
     if dead or plant_code == ExitCode.DEAD_CONTROLLER:
         print(
             f'run_fleet: dead controller(s): {", ".join(dead)}; their vehicles got zero thrust',
