@@ -21,6 +21,8 @@ import re
 import subprocess
 import sys
 import textwrap
+import threading
+import time
 
 from conftest import mission_started, REPO, run, run_fleet_cmd, start_fleet, wait_for
 import pytest
@@ -344,21 +346,36 @@ def test_disk_filled_by_another_writer_names_every_node(small_disk, tmp_path, ro
     disk = small_disk('1m')
     out = disk / 'run'
     proc = start_fleet(['--duration', '30', '--quiet'], ros_env, out)
+    stop = threading.Event()
+    filled = threading.Event()
+
+    def fill() -> None:
+        # Until the run ends, take every page that comes free (the recorder cutting back a
+        # record it could only half write may free one), so nothing more fits after.
+        with open(disk / 'ballast', 'wb', buffering=0) as f:
+            while not stop.is_set():
+                try:
+                    f.write(b'\0' * 4096)
+                except OSError as err:
+                    assert err.errno == errno.ENOSPC
+                    filled.set()
+                    time.sleep(0.002)
+
+    filler = threading.Thread(target=fill, daemon=True)
     try:
         wait_for(lambda: mission_started(out), 120, 'the mission to start')
         bag = out / 'run.mcap'  # a first chunk on disk: the bag keeps something
         wait_for(lambda: bag.is_file() and bag.stat().st_size > 4096, 60, 'a first chunk')
-        with open(disk / 'ballast', 'wb', buffering=0) as f:
-            try:
-                while True:
-                    f.write(b'\0' * 4096)
-            except OSError as err:
-                assert err.errno == errno.ENOSPC
+        filler.start()
+        assert filled.wait(30)
         stdout, stderr = proc.communicate(timeout=120)
     finally:
+        stop.set()
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+        if filler.is_alive():
+            filler.join(5)
     done = subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
     assert done.returncode == 5, stdout + stderr
     _no_traceback(done, out)
