@@ -186,11 +186,14 @@ class RecorderNode(Node):
     def _failed(self, err: BagWriteError) -> None:
         """Stop writing the bag after a write error, and tell the launcher (a status line)."""
         self.failure = err
-        emit('bag_failed', disk_full=err.disk_full, closing=err.closing,
-             t_s=None if err.failed_ns is None else err.failed_ns * 1e-9,
-             kept_s=None if err.kept_ns is None else err.kept_ns * 1e-9,
-             kept_messages=err.kept_messages, file=str(err.path), error=err.strerror,
-             line=err.line())
+        try:
+            emit('bag_failed', disk_full=err.disk_full, closing=err.closing,
+                 t_s=None if err.failed_ns is None else err.failed_ns * 1e-9,
+                 kept_s=None if err.kept_ns is None else err.kept_ns * 1e-9,
+                 kept_messages=err.kept_messages, file=str(err.path), error=err.strerror,
+                 line=err.line())
+        except OSError:  # no launcher to tell (a closed pipe): the exit status and line remain
+            pass
 
     def failure_exit(self) -> NodeFailure:
         """Return the NodeFailure that ends the recorder after a write error (exit 5 or 1)."""
