@@ -644,7 +644,25 @@ def _loader():
             finally:
                 self.paths.pop()
             self.node_path.setdefault(id(node), path)
+            if isinstance(node, yaml.MappingNode):
+                dup = self._duplicate(node)
+                if dup is not None:
+                    key, lines = dup
+                    raise MissionError(f'{key_path(path, key)}: given twice (at line:column '
+                                       f'{lines}); allowed once')
             return node
+
+        @staticmethod
+        def _duplicate(node):
+            """Return (key, lines) of a key given twice: PyYAML keeps the last, silently."""
+            seen: dict[tuple[str, str], str] = {}
+            for k, _ in node.value:
+                if isinstance(k, yaml.ScalarNode) and k.tag != 'tag:yaml.org,2002:merge':
+                    at = f'{k.start_mark.line + 1}:{k.start_mark.column + 1}'
+                    if (k.tag, k.value) in seen:
+                        return k.value, f'{seen[k.tag, k.value]} and {at}'
+                    seen[k.tag, k.value] = at
+            return None
 
         def construct_int(self, node):
             try:
@@ -673,8 +691,9 @@ def parse_mission_text(text: str, label: str = 'scenario') -> Any:
     """Return the YAML document ``text`` as Python data (MissionError: a one-line reason)."""
     import yaml
 
-    loader = _loader()(text)
+    loader = None
     try:
+        loader = _loader()(text)  # the reader checks every character here
         return loader.get_single_data()
     except yaml.YAMLError as err:
         mark = getattr(err, 'problem_mark', None)
@@ -684,10 +703,11 @@ def parse_mission_text(text: str, label: str = 'scenario') -> Any:
             problem = f'character #x{err.character:04x} is not allowed'
         else:
             where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
-        why = f': {shown(problem)[1:-1]}' if problem else ''
+        why = f': {" ".join(problem.split())[:120]}' if problem else ''
         raise MissionError(f'{label}: not valid YAML{where}{why}') from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def read_mission_file(path: str | Path) -> dict[str, Any]:
