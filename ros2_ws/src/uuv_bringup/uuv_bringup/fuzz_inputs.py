@@ -324,9 +324,9 @@ RAW_SNIPPETS = [
     b'name: \xc3\x28\n', b'name: a\x00b\n', b'\x1b[31mname: red\n',
     b'a: &a [*a]\n', b'vehicles: &v [*v]\n', b'gains: &g {L: *g}\n',
     b'x: &x [1, 2]\n<<: {vehicles: *x}\n',
-    b'l0: &l0 [1, 1, 1, 1, 1, 1, 1, 1, 1]\n' + b''.join(
-        b'l%d: &l%d [*l%d, *l%d, *l%d, *l%d, *l%d, *l%d, *l%d, *l%d, *l%d]\n'
-        % ((i, i) + (i - 1,) * 9) for i in range(1, 9)) + b'vehicles: [*l8]\n',
+    # A billion laughs as a vehicle: 9**8 shared items, which the refusal's repr walked.
+    b'vehicles:\n- [&l0 [1, 1, 1, 1, 1, 1, 1, 1, 1], ' + b', '.join(
+        b'&l%d [%s]' % (i, b', '.join([b'*l%d' % (i - 1)] * 9)) for i in range(1, 9)) + b']\n',
     b'name: !!python/object/apply:os.system ["true"]\n', b'gains: !!binary aGVsbG8=\n',
     b'duration_s: ' + b'1' * 5000 + b'\n', b'duration_s: 0x' + b'f' * 5000 + b'\n',
     b'mass_scale: 1' + b'0' * 400 + b'\n', b'vehicles: ' + b'[' * 5000 + b']' * 5000 + b'\n',
