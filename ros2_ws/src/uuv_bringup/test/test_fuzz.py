@@ -121,10 +121,14 @@ def test_yaml_12_numbers_are_numbers(tmp_path, text, get, value):
     (['--duration', '1e308'], 'duration_s = 1e+308: allowed in (0, 1e+09] s'),  # the plant's
     # n_samples overflowed after the graph had started (exit 1)
     (['--duration', '1e6'], 'duration_s = 1e+06: the reference runs'),
+    # The whole value was echoed (5000 characters), and called "not an integer".
+    (['--vehicles', '9' * 5000], 'has 5000 digits; allowed an integer >= 1 of at most 4300'),
+    (['--duration', 'x' * 500], "--duration: 'xxxxxxxxxxxxxxxxx...xxxxxxxxxxxxxxxxxx' is not a"),
 ])
 def test_option_defects_are_refused_in_one_line(tmp_path, argv, line):
     outcome, msg = F.predict([*argv, '--out', str(tmp_path / 'bag')])
     assert outcome == 'refused' and line in msg and '\n' not in msg, msg
+    assert len(msg) <= F.MAX_MESSAGE
 
 
 def test_caps_admit_what_the_project_ships():

@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
+
+from uuv_msgs_py.schema import shown
 
 __all__ = ['positive_int', 'positive_float']
+
+_DIGITS = re.compile(r'\s*[+-]?[0-9][0-9_]*\s*')
 
 
 def positive_int(text: str) -> int:
@@ -13,9 +18,12 @@ def positive_int(text: str) -> int:
     try:
         v = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+        if _DIGITS.fullmatch(text):  # int() refuses more than 4300 digits
+            raise argparse.ArgumentTypeError(f'{shown(text)} has {len(text)} digits; allowed '
+                                             'an integer >= 1 of at most 4300') from None
+        raise argparse.ArgumentTypeError(f'{shown(text)} is not an integer') from None
     if v < 1:
-        raise argparse.ArgumentTypeError(f'{v} is below 1')
+        raise argparse.ArgumentTypeError(f'{shown(v)} is below 1')
     return v
 
 
@@ -24,7 +32,7 @@ def positive_float(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+        raise argparse.ArgumentTypeError(f'{shown(text)} is not a number') from None
     if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f'{text} is not a finite number > 0')
+        raise argparse.ArgumentTypeError(f'{shown(text)[1:-1]} is not a finite number > 0')
     return v

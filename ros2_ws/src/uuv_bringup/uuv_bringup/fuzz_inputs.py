@@ -368,7 +368,7 @@ def _one_line(msg: str, case: str, echoed: int = 0) -> None:
     """
     Check a refusal: one line, at most MAX_MESSAGE characters.
 
-    Plus what it echoes of the command line (``echoed``): a long --out path is shown whole.
+    Plus the paths it may echo (``echoed``: their length): a long --out path is shown whole.
     """
     if not msg or len(msg) > MAX_MESSAGE + echoed or \
             any(c in msg for c in '\n\r\u2028\u2029\x85'):
@@ -630,7 +630,8 @@ def check_options(opts: Options, tally: Tally | None = None) -> str:
             raise Violation(f'the launcher raised {type(err).__name__}: {str(err)[:300]}\n'
                             f'{opts.describe()}') from err
         if outcome == 'refused':
-            _one_line(what, opts.describe(), len(' '.join(argv)))
+            paths = [a for a in argv if a.startswith(tmp)]  # --out and --scenario
+            _one_line(what, opts.describe(), sum(len(a) for a in paths))
         else:
             try:
                 check_runnable(what[0], opts.describe())
