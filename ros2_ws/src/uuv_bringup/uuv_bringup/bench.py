@@ -88,7 +88,8 @@ FULL = {
     'batch': (1000, 60.0),
     'trigger_s': None,  # the whole path
     'round_trips': 2000,
-    'real_time': [(3, 30.0), (10, 30.0)],
+    # (vehicles, simulated s, mode): 30 vehicles composed over 5 min is issue 13's target.
+    'real_time': [(3, 30.0, 'default'), (10, 30.0, 'default'), (30, 300.0, 'compose')],
     'mission_length': (None, 3600.0, 100800.0),  # the whole path (154.2 s), 1 h, 28 h
     'soak_s': 3600.0,  # a 1 h lockstep mission, memory sampled every simulated minute
 }
@@ -99,7 +100,7 @@ QUICK = {
     'batch': (50, 5.0),
     'trigger_s': 5.0,
     'round_trips': 200,
-    'real_time': [(3, 2.0)],
+    'real_time': [(3, 2.0, 'default')],
     'mission_length': (None, 100800.0),
     'soak_s': 125.0,
 }
@@ -111,9 +112,20 @@ SOAK_GROWTH_TARGET = 0.05
 """Summed PSS over a 1 h lockstep mission: at most this growth (issue 13)."""
 PSS_GROWTH_TARGET = 0.10
 """Summed PSS before the first sample, relative to the paper mission's (issue 13)."""
+RT_LAG_TARGET_MS = 20.0
+"""Real time, 30 vehicles: worst lag of the plant's sample clock behind the wall clock."""
+RT_TREND_TARGET_MS_PER_MIN = 1.0
+"""'No upward trend': the least-squares slope of the worst lag per 10 s window, at most this
+(1 ms per minute would be 5 ms over the 5-minute run, a quarter of the lag allowed)."""
+RT_RESPONSE_P99_TARGET_MS = 10.0
+"""Real time, 30 vehicles: p99 of sample k published -> its acknowledgement received."""
 TARGETS = {
     'rtf_3_vehicles': ('>=', 10.0),
     'rtf_30_vehicles': ('>=', 1.0),
+    'rt30_worst_lag_ms': ('<=', RT_LAG_TARGET_MS),
+    'rt30_lag_trend_ms_per_min': ('<=', RT_TREND_TARGET_MS_PER_MIN),
+    'rt30_response_p99_ms': ('<', RT_RESPONSE_P99_TARGET_MS),
+    'rt30_acknowledged_share': ('>=', 0.99),
     'batch_missions_per_min_one_core': ('>=', 1000.0),
     'peak_rss_3_vehicles_mb': ('<', 1024.0),
 }
@@ -406,17 +418,21 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
     return row
 
 
-def run_real_time(n: int, duration_s: float, workdir: Path) -> dict:
+def run_real_time(n: int, duration_s: float, workdir: Path, mode: str = 'default') -> dict:
     """
-    One real-time mission (x1, recording on, one process per controller).
+    One real-time mission (x1, recording on, ``mode`` default or compose, --measure-response).
 
-    The plant's lag figures.
+    The plant's lag figures (worst, per 10 s window and its trend) and the controller
+    response (sample published -> acknowledged; the acknowledgements this needs are one more
+    message per vehicle and sample, so the run carries that load too).
     """
-    out = workdir / f'real_time_{n}'
-    cmd = _fleet_cmd(n, duration_s, out, ['--real-time', '--quiet'])
+    out = workdir / f'real_time_{n}_{mode}'
+    extra = ['--real-time', '--measure-response', '--quiet']
+    cmd = _fleet_cmd(n, duration_s, out, extra + (['--compose'] if mode == 'compose' else []))
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
     row = {
         'vehicles': n,
+        'mode': mode,
         'simulated_s': duration_s,
         'exit_status': proc.returncode,
         'rate_factor': 1.0,
@@ -431,6 +447,11 @@ def run_real_time(n: int, duration_s: float, workdir: Path) -> dict:
             'late_samples': rep.get('late_samples'),
             'samples': rep.get('samples'),
             'mission_wall_s': rep.get('mission_wall_s'),
+            'lag_trend_ms_per_min': rep.get('lag_trend_ms_per_min'),
+            'worst_lag_per_window_s': rep.get('worst_lag_per_window_s'),
+            'response_ms': rep.get('controller_response_ms'),
+            'acknowledged_share': None if not rep.get('samples') else round(
+                rep.get('acknowledged_vehicle_samples', 0) / (rep['samples'] * n), 4),
         }
     )
     if proc.returncode != 0 or row['worst_lag_s'] is None:
@@ -829,7 +850,8 @@ def targets(res: dict) -> dict:
 
     def add(key: str, value, where: str) -> None:
         op, limit = TARGETS[key]
-        met = None if value is None else (value >= limit if op == '>=' else value < limit)
+        met = None if value is None else {'>=': value >= limit, '<=': value <= limit,
+                                          '<': value < limit}[op]
         vals[key] = {'target': f'{op} {limit:g}', 'value': value, 'met': met, 'where': where}
 
     for n, key in ((3, 'rtf_3_vehicles'), (30, 'rtf_30_vehicles')):
@@ -844,6 +866,18 @@ def targets(res: dict) -> dict:
                     'met': None if v is None else v >= limit,
                     'where': r['mode'],
                 }
+    rt30 = [r for r in res.get('real_time', []) if r['vehicles'] == 30 and 'error' not in r]
+    if rt30:
+        r = rt30[-1]
+        where = f'--real-time x1, 30 vehicles, {r["mode"]}, {r["simulated_s"]:g} s'
+        resp = r.get('response_ms') or {}
+        add('rt30_worst_lag_ms', round(1e3 * r['worst_lag_s'], 2), where)
+        trend = r.get('lag_trend_ms_per_min')
+        add('rt30_lag_trend_ms_per_min', None if trend is None else round(trend, 3),
+            where + ', slope of the worst lag per 10 s')
+        add('rt30_response_p99_ms', resp.get('p99'), where + ', odometry published -> ack')
+        add('rt30_acknowledged_share', r.get('acknowledged_share'),
+            where + ', vehicle-samples a controller acknowledged (a late one skips)')
     b = res.get('batch', {})
     if 'batch' in res:
         add(
@@ -1036,27 +1070,37 @@ def _print_dds(res: dict) -> None:
 
 def _print_real_time(res: dict) -> None:
     print(
-        '\n6. ROS graph in real time (run_fleet.py --real-time, x1, recording on, '
-        'one process per controller)'
+        '\n6. ROS graph in real time (run_fleet.py --real-time --measure-response, x1, '
+        'recording on)'
     )
     print(
-        f'{"N":>3} {"sim s":>6} {"mission wall s":>14} {"worst lag ms":>12} '
-        f'{"late samples":>12} {"samples":>8}'
+        f'{"N":>3} {"mode":>8} {"sim s":>6} {"wall s":>7} {"worst lag ms":>12} '
+        f'{"trend ms/min":>12} {"late":>6} {"resp p50":>8} {"p99 ms":>7} {"max ms":>7} '
+        f'{"acked":>6}'
     )
+    fmt = lambda v, f: '-' if v is None else format(v, f)  # noqa: E731
     for r in res['real_time']:
         if 'error' in r:
             print(
-                f'{r["vehicles"]:>3} {r["simulated_s"]:>6g}  '
+                f'{r["vehicles"]:>3} {r.get("mode", "default"):>8} {r["simulated_s"]:>6g}  '
                 f'error (status {r["exit_status"]}): {r["error"]}'
             )
             continue
+        resp = r.get('response_ms') or {}
         print(
-            f'{r["vehicles"]:>3} {r["simulated_s"]:>6g} {r["mission_wall_s"]:>14.2f} '
-            f'{1e3 * r["worst_lag_s"]:>12.1f} {r["late_samples"]:>12d} {r["samples"]:>8d}'
+            f'{r["vehicles"]:>3} {r.get("mode", "default"):>8} {r["simulated_s"]:>6g} '
+            f'{r["mission_wall_s"]:>7.1f} {1e3 * r["worst_lag_s"]:>12.1f} '
+            f'{fmt(r.get("lag_trend_ms_per_min"), "12.2f")} {r["late_samples"]:>6d} '
+            f'{fmt(resp.get("p50"), "8.2f")} {fmt(resp.get("p99"), "7.2f")} '
+            f'{fmt(resp.get("max"), "7.2f")} {fmt(r.get("acknowledged_share"), "6.3f")}'
         )
     print(
         '   lag = wall time a sample was published minus its due time (mission start + k dt);'
-        ' late = more than one period (10 ms) late'
+        ' late = more than one period (10 ms) late;\n'
+        '   trend = least-squares slope of the worst lag per 10 s window; resp = sample k '
+        'published -> its acknowledgement received (--measure-response);\n'
+        '   acked = share of vehicle-samples acknowledged (a controller behind the wall clock '
+        'skips to the newest sample)'
     )
 
 
@@ -1155,9 +1199,9 @@ def main(argv: list[str] | None = None) -> int:
             res['dds_round_trip'] = dds_round_trip(cfg['round_trips'])
         if 'real_time' in only:
             res['real_time'] = []
-            for n, dur in cfg['real_time']:
-                print(f'bench: real time N={n} {dur:g} s ...', file=sys.stderr, flush=True)
-                res['real_time'].append(run_real_time(n, dur, work))
+            for n, dur, mode in cfg['real_time']:
+                print(f'bench: real time N={n} {mode} {dur:g} s ...', file=sys.stderr, flush=True)
+                res['real_time'].append(run_real_time(n, dur, work, mode))
         if 'soak' in only:
             print(f'bench: soak {cfg["soak_s"]:g} s lockstep ...', file=sys.stderr, flush=True)
             res['soak'] = run_soak(cfg['soak_s'], work)

@@ -89,6 +89,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         help='with --real-time: simulated seconds per wall second (default 1)',
     )
     p.add_argument(
+        '--measure-response',
+        action='store_true',
+        help='with --real-time: controllers acknowledge every sample so that the plant times '
+        'their response (lockstep always does; adds one message per vehicle and sample)',
+    )
+    p.add_argument(
         '--gain',
         action='append',
         default=[],
@@ -121,6 +127,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                          '--no-record')
     if ns.rate_factor != 1.0 and not ns.real_time:
         raise UsageError('--rate-factor needs --real-time')
+    if ns.measure_response and not ns.real_time:
+        raise UsageError('--measure-response needs --real-time (lockstep always measures)')
     return ns
 
 
@@ -347,6 +355,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
                 {
                     'slice_dir': str(slice_dir),
                     'lockstep': lockstep,
+                    'acknowledge_samples': ns.measure_response,
                     'record': record,
                     'vehicles': sc.n_vehicles,
                     'report_dir': str(repdir),
@@ -365,6 +374,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
                 {
                     'slice': str(slice_dir / f'{vn}_slice.json'),
                     'lockstep': lockstep,
+                    'acknowledge_samples': ns.measure_response,
                     'record': record,
                     'vehicle_index': i,
                     'report': str(repdir / f'{vn}_controller.json'),
@@ -516,6 +526,12 @@ def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet) -> int:
                     f'clock behind the wall clock {rep_plant["worst_lag_s"] * 1e3:.1f} ms'
                 )
             print(line)
+            resp = rep_plant.get('controller_response_ms') or {}
+            if resp.get('count'):
+                print(f'plant: controller response (sample published -> acknowledged) '
+                      f'p50 {resp["p50"]:.2f} ms, p99 {resp["p99"]:.2f} ms, '
+                      f'max {resp["max"]:.2f} ms; {resp["count"]} of '
+                      f'{rep_plant["samples"] * sc.n_vehicles} vehicle-samples acknowledged')
         if bag is not None:
             print(f'\nbag: {bag}')
     if plant_code == ExitCode.BAD_INPUT:

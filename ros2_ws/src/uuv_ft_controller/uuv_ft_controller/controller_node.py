@@ -9,11 +9,12 @@ the acoustic channel delivers them, the only way it hears of another vehicle; a 
 controller evaluates the reference from the path geometry of its slice. At every
 sample (an odom/accel pair with the same stamp) it steps the controller (the fused
 one-vehicle step of scalar.py where it covers the gains, else :class:`FixedTimeController`
-with N = 1, which a test pins it to) and, only when the trigger fires, publishes ``wrench`` and a ``trigger`` event; in
-a consensus mission its broadcast trigger then decides whether it sends its state on
-``broadcast`` (with a ``broadcast_trigger`` event). On ``sync`` it
-announces that it is ready (both modes), acknowledges each sample (lockstep)
-or sends a liveness heartbeat (real time). At exit it writes a JSON report
+with N = 1, which a test pins it to) and, only when the trigger fires, publishes
+``wrench`` and a ``trigger`` event; in a consensus mission its broadcast trigger then
+decides whether it sends its state on ``broadcast`` (with a ``broadcast_trigger`` event).
+On ``sync`` it announces that it is ready (both modes), acknowledges each sample (lockstep,
+and in real time with ``acknowledge_samples``, so that the plant times its response) and
+sends a liveness heartbeat (real time). At exit it writes a JSON report
 (published counts, samples, events, inter-event times, final error).
 """
 
@@ -60,6 +61,8 @@ PARAMETERS = (
     Param('record', True, 'a recorder subscribes too: wait for its wrench and trigger '
           'subscriptions before saying ready'),
     Param('report', '', 'path of the JSON report written at exit; empty: none'),
+    Param('acknowledge_samples', False, 'real time: also acknowledge every sample on sync, so '
+          'that the plant can time the controller response (lockstep always does)'),
     Param('slice', '', "this controller's slice of the mission (JSON written by the launcher); "
           "empty: cut from 'scenario' (a node started by hand)"),
     Param('vehicle_index', 0, "this controller's vehicle i (1..N of the scenario); 0: from the "
@@ -94,6 +97,7 @@ class ControllerNode(Node):
         v = declare_parameters(self, PARAMETERS)
         self.lockstep = bool(v['lockstep'])
         self.record = bool(v['record'])
+        self.ack_samples = self.lockstep or bool(v['acknowledge_samples'])
         self.report_path = v['report']
         idx = int(v['vehicle_index'])
         if v['slice']:
@@ -135,11 +139,13 @@ class ControllerNode(Node):
         self.wrench_pub = self.create_publisher(WrenchStamped, names.WRENCH, qos.CONTROL)
         self.trigger_pub = self.create_publisher(DiagnosticArray, names.TRIGGER, qos.CONTROL)
         self.sync_pub = self.create_publisher(TimeReference, names.SYNC, qos.CONTROL)
-        self.create_subscription(Odometry, names.ODOM, self._on_odom, qos.SENSOR, raw=True)
+        # Real time: only the newest sample waits (a late controller skips, qos.LATEST).
+        sensor = qos.SENSOR if self.lockstep else qos.LATEST
+        self.create_subscription(Odometry, names.ODOM, self._on_odom, sensor, raw=True)
         # The odometry-only observer needs no acceleration: no subscription at all then.
         self.uses_accel = sl.gains.observer is not ObserverKind.ODOMETRY
         if self.uses_accel:
-            self.create_subscription(AccelStamped, names.ACCEL, self._on_accel, qos.SENSOR,
+            self.create_subscription(AccelStamped, names.ACCEL, self._on_accel, sensor,
                                      raw=True)
         # Only a pinned vehicle knows the reference (its slice holds the path's geometry).
         reference = PathReference(sl.reference) if sl.pinned else None
@@ -338,7 +344,7 @@ class ControllerNode(Node):
                                                cdr.SYNC_APPLIED))
 
     def _ack(self, stamp: int) -> None:
-        if self.lockstep:
+        if self.ack_samples:
             self.sync_pub.publish(cdr.sync_cdr(self.i, stamp * 1e-9, self.last_wrench_t))
 
     def report(self) -> dict:

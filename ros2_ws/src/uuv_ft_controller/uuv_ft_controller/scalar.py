@@ -43,9 +43,11 @@ Vec = Sequence[float]
 @dataclass
 class VehicleOutput:
     """
-    One vehicle's sample: the applied (held) wrench ``tau``, the command ``tau_c``, whether
-    the trigger fired (``event``) and why (``cause``), chi and e0 before the event, and the
-    error, velocity error and disturbance estimate (world frame), as tuples of 3 floats.
+    One vehicle's sample, vectors as tuples of 3 floats.
+
+    The applied (held) wrench ``tau``, the command ``tau_c``, whether the trigger fired
+    (``event``) and why (``cause``), chi and e0 before the event, and the error, velocity
+    error and disturbance estimate (world frame).
     """
 
     tau: tuple

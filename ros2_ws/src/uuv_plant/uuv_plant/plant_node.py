@@ -56,7 +56,12 @@ from .channel_node import ChannelNode
 from .fleet import FleetPlant
 from .link import WrenchLink
 from .noise import MeasurementNoise
+from .timing import LagWindows, LatencyHistogram
 
+RESPONSE_RING = 256
+"""Samples whose publish times are kept to time late acknowledgements (real time)."""
+LAG_WINDOW_S = 10.0
+"""Real time: the worst lag is also kept per window of this many simulated seconds."""
 ABSURD_FACTOR = 100.0
 """A received wrench beyond this multiple of the actuator limit is rejected as corrupt."""
 MAX_RATE_FACTOR = 1000.0
@@ -136,6 +141,12 @@ class PlantNode(Node):
         # Wall time (monotonic) of the last message from each controller.
         self.last_heard = [0.0] * self.n
         self.worst_lag_s = 0.0  # real time: worst lag of the plant clock behind the wall clock
+        self.lag_windows = LagWindows(LAG_WINDOW_S)  # real time: the worst lag per window
+        # Controller response: sample k's odometry published -> its acknowledgement received
+        # (every sample in lockstep; in real time when the controllers acknowledge samples).
+        self.response = LatencyHistogram()
+        self.acknowledged = 0  # vehicle-samples acknowledged (a late real-time one may skip)
+        self._pub_wall = [[0.0] * self.n for _ in range(RESPONSE_RING)]
         self.late_samples = 0  # real time: samples published more than one period late
         self.dead: list[int] = []
         self.rejected = 0
@@ -216,6 +227,11 @@ class PlantNode(Node):
         if source == cdr.SYNC_INBOX:
             self.inbox_ack[j] = max(self.inbox_ack[j], int(round(ref * 1e-9)))
             return
+        if stamp > self.ack_stamp[j]:  # the first acknowledgement of this sample
+            self.acknowledged += 1
+            k = stamp // self.dt_ns
+            if 0 <= self.k - k < RESPONSE_RING:
+                self.response.add(self.last_heard[j] - self._pub_wall[k % RESPONSE_RING][j])
         self.ack_stamp[j] = max(self.ack_stamp[j], stamp)
         self.ack_ref[j] = max(self.ack_ref[j], ref)
 
@@ -227,9 +243,11 @@ class PlantNode(Node):
         self.clock_pub.publish(cdr.clock_cdr(t))
         self.published['/clock'] += 1
         eta, nu, a_b = meas.eta.tolist(), meas.nu.tolist(), meas.a_b.tolist()
+        sent = self._pub_wall[self.k % RESPONSE_RING]
         for j in range(self.n):
             self.odom_pubs[j].publish(cdr.odometry_cdr(self.odom_prefix[j], t, eta[j], nu[j]))
             self.accel_pubs[j].publish(cdr.accel_cdr(self.accel_prefix[j], t, a_b[j]))
+            sent[j] = time.monotonic()
         for key in self.stream_keys:
             self.published[key] += 1
 
@@ -277,6 +295,13 @@ class PlantNode(Node):
             'rate_factor': None if self.lockstep else self.rate_factor,
             'worst_lag_s': None if self.lockstep or self.wall0 is None else self.worst_lag_s,
             'late_samples': None if self.lockstep or self.wall0 is None else self.late_samples,
+            # Worst lag per LAG_WINDOW_S of simulated time, and its least-squares trend.
+            'lag_window_s': None if self.lockstep else LAG_WINDOW_S,
+            'worst_lag_per_window_s': None if self.lockstep else [
+                round(v, 6) for v in self.lag_windows.worst],
+            'lag_trend_ms_per_min': None if self.lockstep else self.lag_windows.slope_ms_per_min(),
+            'controller_response_ms': self.response.summary_ms(),
+            'acknowledged_vehicle_samples': self.acknowledged,
             'published': self.published,
             'rejected_wrenches': self.rejected,
             'dead_controllers': [f'/{names.vehicle_name(j + 1)}/controller' for j in self.dead],
@@ -422,6 +447,7 @@ def run_real_time(node: PlantNode, ex: Executor) -> ExitCode:
     while True:
         lag = time.monotonic() - (wall0 + node.k * period)
         node.worst_lag_s = max(node.worst_lag_s, lag)
+        node.lag_windows.add(node.k * node.dt, lag)
         node.late_samples += lag > period
         node.publish_sample()
         if node.k * node.dt >= next_progress:
