@@ -56,13 +56,25 @@ def test_every_launcher_mode_runs_a_short_mission(mode, tmp_path, ros_env):
     assert proc.returncode == 0, proc.stderr
     assert 'update ratio' in proc.stdout and 'uuv_3' in proc.stdout
     samples = 201  # t = 0, 0.01, ..., 2.00
+    real_time = '--real-time' in mode
     for vn in VEHICLES:
         rep = _report(out, f'{vn}_controller')
-        assert rep['samples'] == samples, (vn, rep)
+        if real_time:  # a controller behind the wall clock skips to the newest sample
+            assert 0.95 * samples <= rep['samples'] <= samples, (vn, rep)
+        else:
+            assert rep['samples'] == samples, (vn, rep)
         assert rep['events'] >= 1
     plant = _report(out, 'plant')
     assert plant['status'] == 'completed' and plant['samples'] == samples
-    assert plant['mode'] == ('real_time' if '--real-time' in mode else 'lockstep')
+    assert plant['mode'] == ('real_time' if real_time else 'lockstep')
+    resp = plant['controller_response_ms']
+    if real_time:  # no acknowledgements without --measure-response
+        assert resp['count'] == 0 and plant['acknowledged_vehicle_samples'] == 0
+        assert len(plant['worst_lag_per_window_s']) == 1 and plant['lag_window_s'] == 10.0
+    else:  # lockstep: every vehicle-sample acknowledged once, and timed
+        assert resp['count'] == plant['acknowledged_vehicle_samples'] == 3 * samples
+        assert 0 < resp['p50'] <= resp['p99'] <= resp['max']
+        assert 'controller response (sample published -> acknowledged)' in proc.stdout
     if '--no-record' in mode:
         assert not list(out.glob('*.mcap')) and 'bag:' not in proc.stdout
     else:
@@ -107,6 +119,29 @@ def test_real_time_5_s_runs_paced_and_records(real_time_runs):
         assert counts[f'/{vn}/wrench'] >= 1
         assert counts[f'/{vn}/trigger'] == counts[f'/{vn}/wrench']
         assert _report(out, f'{vn}_controller')['samples'] == 501
+
+
+def test_measure_response_times_real_time_controllers(tmp_path, ros_env):
+    """--measure-response: real-time controllers acknowledge samples; the plant times them."""
+    out = tmp_path / 'run'
+    proc = _run(['--real-time', '--measure-response', '--duration', '2', '--compose'],
+                ros_env, out)
+    assert proc.returncode == 0, proc.stderr
+    plant = _report(out, 'plant')
+    resp = plant['controller_response_ms']
+    # Nearly every vehicle-sample acknowledged (a late controller may skip one), each timed.
+    assert 0.95 * 3 * 201 <= resp['count'] == plant['acknowledged_vehicle_samples'] <= 3 * 201
+    assert 0 < resp['p50'] <= resp['p99'] <= resp['max'] < 1000.0
+    line = next(ln for ln in proc.stdout.splitlines() if 'controller response' in ln)
+    assert f'p99 {resp["p99"]:.2f} ms' in line and f'{resp["count"]} of 603' in line
+
+
+def test_measure_response_needs_real_time(tmp_path, ros_env):
+    proc = _run(['--measure-response', '--duration', '1'], ros_env, tmp_path / 'run')
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        'run_fleet: --measure-response needs --real-time (lockstep always measures)']
+    assert not (tmp_path / 'run').exists()
 
 
 def test_rate_factor_2_halves_the_wall_time(real_time_runs):
