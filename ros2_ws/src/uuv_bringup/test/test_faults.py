@@ -217,7 +217,9 @@ print("injected")
 
 def test_corrupt_messages_are_rejected_counted_and_never_used(tmp_path, ros_env):
     out = tmp_path / 'bag'
-    proc = _start(['--duration', '20'], ros_env, out)
+    # Long enough (simulated) that the injector, started once the mission runs, finds it
+    # still running: lockstep runs at about 7x real time.
+    proc = _start(['--duration', '80'], ros_env, out)
     _wait_for(lambda: _mission_started(out), 120, 'the mission to start')
     inj = subprocess.run(
         ['python', '-c', INJECT], env=ros_env, capture_output=True, text=True, timeout=60
