@@ -149,11 +149,12 @@ def test_gain_option_past_the_float_range_is_refused(tmp_path):
     assert F.predict(['--gain', 'L=1' + '0' * 400, '--out', str(tmp_path / 'b')])[0] == 'refused'
 
 
-@pytest.mark.xfail(strict=True, raises=RecursionError, reason='uuv_bringup/launcher.py: '
-                   '_parse_gain reads the value with yaml.safe_load, recursive on deep nesting')
-def test_deeply_nested_gain_option_is_refused(tmp_path):
-    argv = ['--gain', 'k0=' + '[' * 3000 + ']' * 3000, '--out', str(tmp_path / 'b')]
-    assert F.predict(argv)[0] == 'refused'
+@pytest.mark.xfail(strict=True, raises=(RecursionError, ValueError), reason='uuv_bringup/'
+                   'launcher.py: _parse_gain reads the value with yaml.safe_load, which recurses '
+                   'on deep nesting and raises ValueError past 4300 digits')
+@pytest.mark.parametrize('value', ['k0=' + '[' * 3000 + ']' * 3000, 'L=' + '1' * 5000])
+def test_gain_option_parsed_like_a_scenario_is_refused(tmp_path, value):
+    assert F.predict(['--gain', value, '--out', str(tmp_path / 'b')])[0] == 'refused'
 
 
 @pytest.mark.xfail(strict=True, reason='uuv_ft_controller/gains.py names the list '
