@@ -143,35 +143,26 @@ def test_caps_admit_what_the_project_ships():
 
 # Defects the fuzzer found in files this change does not own; strict: each fails once fixed,
 # so that the marker goes and the fuzzer's strategies can include the shape again.
-@pytest.mark.xfail(strict=True, raises=OverflowError, reason='uuv_ft_controller/gains.py: '
-                   '_is_number calls math.isfinite on an int past the float range')
 def test_gain_option_past_the_float_range_is_refused(tmp_path):
     assert F.predict(['--gain', 'L=1' + '0' * 400, '--out', str(tmp_path / 'b')])[0] == 'refused'
 
 
-@pytest.mark.xfail(strict=True, raises=(RecursionError, ValueError), reason='uuv_bringup/'
-                   'launcher.py: _parse_gain reads the value with yaml.safe_load, which recurses '
-                   'on deep nesting and raises ValueError past 4300 digits')
 @pytest.mark.parametrize('value', ['k0=' + '[' * 3000 + ']' * 3000, 'L=' + '1' * 5000])
 def test_gain_option_parsed_like_a_scenario_is_refused(tmp_path, value):
     assert F.predict(['--gain', value, '--out', str(tmp_path / 'b')])[0] == 'refused'
 
 
-@pytest.mark.xfail(strict=True, reason='uuv_ft_controller/gains.py names the list '
-                   '(gains.k2 = [1, -1, 1]), not the entry (gains.k2[1])')
 def test_gains_name_the_entry():
     with pytest.raises(ScenarioError, match=r'^gains\.k2\[1\] = -1'):
         Scenario.from_mapping({'gains': {'k2': [1, -1, 1]}})
 
 
-@pytest.mark.xfail(strict=True, raises=ZeroDivisionError,
-                   reason=F.KNOWN_OPEN['nonlinear_filter'][0])
 def test_tiny_filter_input_does_not_divide_by_zero():
     """
     Solve the filter's equation for an input of 1e-300.
 
     A start or a disturbance of 1e-300 gives the filter such an input (the batch core and the
-    controller node both call _solve_scalar); the fuzzer counts it as a known open defect.
+    controller node both call _solve_scalar); the fuzzer found it (0 / 0 in the Newton step).
     """
     from uuv_ft_controller.nonlinear_filter import _solve_scalar
 

@@ -62,7 +62,7 @@ def test_gain_defaults_are_the_papers():
         ({'c2': 0.0}, 'gains.c2 = 0.0: allowed in (0, 1)'),
         ({'L': -1}, 'gains.L = -1.0: allowed >= 0'),
         ({'alpha': 0}, 'gains.alpha = 0.0: allowed > 0'),
-        ({'k2': [1, -1, 1]}, 'gains.k2 = [1, -1, 1]: every entry must be > 0'),
+        ({'k2': [1, -1, 1]}, 'gains.k2[1] = -1: allowed > 0'),
         ({'k0': [1, 2]}, 'gains.k0 = [1, 2]: allowed 3 finite numbers > 0'),
         ({'beta': float('nan')}, 'gains.beta = nan: allowed a finite number'),
         ({'bogus': 1}, 'gains.bogus: unknown key'),

@@ -67,15 +67,7 @@ class Violation(AssertionError):
     """A case broke the input contract; the message says how and gives the input."""
 
 
-KNOWN_OPEN = {
-    'nonlinear_filter': (
-        'ZeroDivisionError in uuv_ft_controller/nonlinear_filter.py, _solve_scalar: a filter '
-        'input so small that (S / c) ** (1 / a0) underflows to 0 (a number like 1e-300 in a '
-        'start, the disturbance or a gain) divides 0 by 0; test_fuzz.py, '
-        'test_tiny_filter_input_does_not_divide_by_zero (strict xfail)',
-        lambda err, frames: isinstance(err, ZeroDivisionError)
-        and frames[-1:] == [('nonlinear_filter.py', '_solve_scalar')]),
-}
+KNOWN_OPEN: dict = {}
 """Defects the fuzzer found in files outside the input validation, not fixed yet: name ->
 (what and where, how to recognise it). A case that hits one is counted as ``known: name``,
 not as a violation, so that the suite stays useful; each has a strict xfail test that fails

@@ -44,6 +44,8 @@ from uuv_ft_controller.scenario import load_scenario, Scenario, ScenarioError
 from uuv_ft_controller.slice import slice_for
 from uuv_msgs_py import names
 from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, parse_status, write_failure
+from uuv_msgs_py.mission import MissionError, parse_mission_text
+from uuv_msgs_py.schema import shown
 
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
@@ -148,15 +150,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 
 def _parse_gain(text: str):
-    import yaml
-
+    """KEY=VALUE, the value read as a scenario's values are (YAML 1.2 numbers, bounded)."""
     if '=' not in text:
-        raise UsageError(f'--gain {text!r}: allowed KEY=VALUE')
+        raise UsageError(f'--gain {shown(text)}: allowed KEY=VALUE')
     key, value = text.split('=', 1)
     try:
-        return key.strip(), yaml.safe_load(value)
-    except yaml.YAMLError:
-        raise UsageError(f'--gain {text!r}: value is not a number, list or word') from None
+        return key.strip(), parse_mission_text(value, f'--gain {shown(text)}')
+    except MissionError as err:
+        raise UsageError(str(err)) from None
 
 
 def resolve(ns: argparse.Namespace) -> tuple[Scenario, Path]:

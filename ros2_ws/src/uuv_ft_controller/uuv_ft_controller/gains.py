@@ -19,6 +19,8 @@ import enum
 import math
 from typing import Any, Mapping
 
+from uuv_msgs_py.schema import shown
+
 __all__ = [
     'ControllerGains', 'GainsError', 'K1Reading', 'LawForm', 'ObserverKind', 'TriggerMode',
     'WrenchSource',
@@ -105,7 +107,12 @@ class GainsError(ValueError):
 
 
 def _is_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    if not isinstance(x, (int, float)) or isinstance(x, bool):
+        return False
+    try:
+        return math.isfinite(x)
+    except OverflowError:  # an integer past the float range
+        return False
 
 
 @dataclass(frozen=True)
@@ -170,20 +177,21 @@ class ControllerGains:
                 member = _variant(kind, value)
                 if member is None:
                     allowed = ', '.join(m.value for m in kind)
-                    raise GainsError(f'gains.{f.name} = {value!r}: allowed {allowed}')
+                    raise GainsError(f'gains.{f.name} = {shown(value)}: allowed {allowed}')
                 object.__setattr__(self, f.name, member)
             elif f.name in ('l3', 'l4', 'k0', 'k1', 'k2'):
                 if isinstance(value, (int, float)) and not isinstance(value, bool):
                     value = (value, value, value)
-                if not (
-                    isinstance(value, (list, tuple))
-                    and len(value) == 3
-                    and all(_is_number(v) for v in value)
-                ):
-                    shown = list(value) if isinstance(value, tuple) else value
-                    raise GainsError(f'gains.{f.name} = {shown!r}: allowed 3 finite numbers > 0')
-                if any(v <= 0 for v in value):
-                    raise GainsError(f'gains.{f.name} = {list(value)!r}: every entry must be > 0')
+                if not (isinstance(value, (list, tuple)) and len(value) == 3):
+                    shown_v = list(value) if isinstance(value, tuple) else value
+                    raise GainsError(f'gains.{f.name} = {shown(shown_v)}: allowed 3 finite '
+                                     'numbers > 0')
+                for idx, v in enumerate(value):
+                    if not _is_number(v):
+                        raise GainsError(f'gains.{f.name}[{idx}] = {shown(v)}: allowed a finite '
+                                         'number > 0')
+                    if v <= 0:
+                        raise GainsError(f'gains.{f.name}[{idx}] = {shown(v)}: allowed > 0')
                 object.__setattr__(self, f.name, tuple(float(v) for v in value))
             elif f.name in ('m', 'n'):
                 if not (
@@ -192,10 +200,11 @@ class ControllerGains:
                     and value > 0
                     and value % 2 == 1
                 ):
-                    raise GainsError(f'gains.{f.name} = {value!r}: allowed a positive odd integer')
+                    raise GainsError(f'gains.{f.name} = {shown(value)}: allowed a positive odd '
+                                     'integer')
             else:
                 if not _is_number(value):
-                    raise GainsError(f'gains.{f.name} = {value!r}: allowed a finite number')
+                    raise GainsError(f'gains.{f.name} = {shown(value)}: allowed a finite number')
                 object.__setattr__(self, f.name, float(value))
         if self.m >= self.n:
             raise GainsError(f'gains.m = {self.m}, gains.n = {self.n}: allowed m < n')

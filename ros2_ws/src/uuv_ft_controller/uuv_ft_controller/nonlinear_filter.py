@@ -47,7 +47,10 @@ def _solve_scalar(S: float, c: float, a0: float, b0: float, iters: int) -> float
             hi = y
         else:
             return y
-        y_new = y - phi * y / (y + c * (a0 * ya + b0 * yb))
+        den = y + c * (a0 * ya + b0 * yb)
+        # den = 0 only where y underflowed to 0 (S ~ 1e-300): bisect, as the array form does
+        # with its 0/0 = nan.
+        y_new = y - phi * y / den if den > 0.0 else hi
         if not lo < y_new < hi:
             y_new = 0.5 * (lo + hi)
         if abs(y_new - y) <= 1e-13 * y_new:
