@@ -263,3 +263,24 @@ def test_nodes_refuse_bad_ros_parameters(module, param, text, ros_env, tmp_path)
     lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and text in lines[0], proc.stderr
     assert not (tmp_path / 'bag').exists()
+
+
+def test_an_internal_error_is_one_line_and_exit_1_never_2(monkeypatch, capsys, tmp_path):
+    """A defect (not bad input) in the launcher: exit 1, one line naming it, no traceback."""
+    from uuv_bringup import launcher
+
+    def broken(ns):
+        raise RuntimeError('a defect ' + 'x' * 500)
+
+    monkeypatch.setattr(launcher, 'resolve', broken)
+    monkeypatch.delenv('UUV_DEBUG', raising=False)
+    code = launcher.main(['--duration', '1', '--out', str(tmp_path / 'run')])
+    err = capsys.readouterr().err
+    assert code == 1
+    (line,) = err.strip().splitlines()
+    assert line.startswith("run_fleet: internal error: RuntimeError: 'a defect xxx")
+    assert 'test_inputs.py:' in line and 'UUV_DEBUG=1' in line and len(line) < 400
+    assert not (tmp_path / 'run').exists()
+    monkeypatch.setenv('UUV_DEBUG', '1')
+    with pytest.raises(RuntimeError):
+        launcher.main(['--duration', '1'])

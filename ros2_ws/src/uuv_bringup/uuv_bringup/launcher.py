@@ -38,6 +38,7 @@ import sys
 import tempfile
 import threading
 import time
+import traceback
 
 from uuv_ft_controller.gains import ControllerGains, GainsError
 from uuv_ft_controller.scenario import load_scenario, Scenario, ScenarioError
@@ -734,7 +735,24 @@ def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed) -> 
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+    """run_fleet.py: exit 0, 2 (bad input, one line), or another ExitCode; never a traceback.
+
+    An internal error (a defect, not bad input) is one line and exit 1; ``UUV_DEBUG=1`` shows
+    its traceback.
+    """
+    try:
+        return _main(sys.argv[1:] if argv is None else argv)
+    except Exception as err:  # noqa: B902 - the last line of defence of the CLI contract
+        if os.environ.get('UUV_DEBUG'):
+            raise
+        where = traceback.extract_tb(err.__traceback__)[-1]
+        print(f'run_fleet: internal error: {type(err).__name__}: {shown(str(err))} '
+              f'({Path(where.filename).name}:{where.lineno}; UUV_DEBUG=1 shows the traceback)',
+              file=sys.stderr)
+        return ExitCode.FAILURE
+
+
+def _main(argv: list[str]) -> int:
     try:
         ns = parse_args(argv)
         sc, out = resolve(ns)

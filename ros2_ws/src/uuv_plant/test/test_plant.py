@@ -120,3 +120,21 @@ def test_a_slowly_varying_current_matches_its_formula():
     v, vdot = c.velocity(np.array([0.0, 25.0]))
     assert np.allclose(v[:, 0], [0.4, 0.6]) and np.allclose(v[:, 1], 0.0)
     assert vdot[0, 0] == pytest.approx(0.4 * 0.5 * 2 * math.pi / 100.0)
+
+
+def test_a_non_finite_state_ends_the_mission_with_one_line():
+    """The plant stops (exit 1, one line naming the vehicle) rather than hang on NaN."""
+    from types import SimpleNamespace
+
+    from uuv_msgs_py.lifecycle import ExitCode, NodeFailure
+    from uuv_plant.plant_node import _check_state
+
+    eta, nu = np.zeros((3, 3)), np.zeros((3, 3))
+    node = SimpleNamespace(plant=SimpleNamespace(eta=eta, nu=nu), n=3, k=250, dt=0.01)
+    _check_state(node)  # finite: nothing
+    nu[1, 2] = np.inf
+    with pytest.raises(NodeFailure) as info:
+        _check_state(node)
+    assert info.value.code == ExitCode.FAILURE
+    msg = str(info.value)
+    assert msg.startswith('the state of uuv_2 turned non-finite at t = 2.500 s') and '\n' not in msg

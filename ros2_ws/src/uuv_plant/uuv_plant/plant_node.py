@@ -27,6 +27,7 @@ one-line cause as its last log line, which the launcher quotes.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 import sys
 import time
@@ -415,6 +416,19 @@ def _wait_lockstep(node: PlantNode, ex: Executor, owes) -> None:
                     _declare_dead(node, j, f'silent ({what})')
 
 
+def _check_state(node: PlantNode) -> None:
+    """End the mission (exit 1, one line) if a vehicle's state turned non-finite."""
+    p = node.plant
+    if math.isfinite(float(p.eta.sum()) + float(p.nu.sum())):  # a few us per sample
+        return
+    bad = [j for j in range(node.n)
+           if not (np.all(np.isfinite(p.eta[j])) and np.all(np.isfinite(p.nu[j])))]
+    raise NodeFailure(ExitCode.FAILURE, (
+        f'the state of {names.vehicle_name(bad[0] + 1)} turned non-finite at '
+        f't = {node.k * node.dt:.3f} s (eta = {p.eta[bad[0]].tolist()}, nu = '
+        f'{p.nu[bad[0]].tolist()}); the plant stops'))
+
+
 def run_lockstep(node: PlantNode, ex: Executor) -> ExitCode:
     if not wait_ready(node, ex):
         raise NodeFailure(ExitCode.NOT_READY, node.failure)
@@ -434,6 +448,7 @@ def run_lockstep(node: PlantNode, ex: Executor) -> ExitCode:
         _wait_lockstep(node, ex, _owes_echo)
         node.plant.advance(node.dt)
         node.k += 1
+        _check_state(node)
     return _end_mission(node, wall0)
 
 
@@ -471,6 +486,7 @@ def run_real_time(node: PlantNode, ex: Executor) -> ExitCode:
             node.channel.deliver(node.k + 1)
         node.plant.advance(node.dt)
         node.k += 1
+        _check_state(node)
     # Let the controllers handle the last sample before stopping.
     end = time.monotonic() + 0.2
     while time.monotonic() < end:
