@@ -137,4 +137,5 @@ def test_a_non_finite_state_ends_the_mission_with_one_line():
         _check_state(node)
     assert info.value.code == ExitCode.FAILURE
     msg = str(info.value)
-    assert msg.startswith('the state of uuv_2 turned non-finite at t = 2.500 s') and '\n' not in msg
+    assert msg.startswith('the state of uuv_2 turned non-finite at t = 2.500 s')
+    assert '\n' not in msg
