@@ -735,7 +735,8 @@ def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed) -> 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """run_fleet.py: exit 0, 2 (bad input, one line), or another ExitCode; never a traceback.
+    """
+    Run run_fleet.py: exit 0, 2 (bad input, one line), or another ExitCode; no traceback.
 
     An internal error (a defect, not bad input) is one line and exit 1; ``UUV_DEBUG=1`` shows
     its traceback.
