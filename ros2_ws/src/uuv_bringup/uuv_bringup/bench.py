@@ -585,6 +585,36 @@ def step_costs(repeat: int = 7, number: int = 300) -> dict:
         np.array([[1.0, 0.0, 0.0]]),
     )
     ctrl.step(eta, nu, a_b, eta_e, nu_d)  # the first sample initialises filter and observer
+    # The controller node's path: the fused float step and the float reference (scalar.py).
+    from uuv_ft_controller.error_source import ReferenceTracking
+    from uuv_ft_controller.reference import reference_for
+    from uuv_ft_controller.scalar import ScalarStep
+
+    fused = ScalarStep(sc.gains, VehicleParams(), sc.saturate,
+                       sample_period_s=sc.sample_period_s)
+    rows = [x[0].tolist() for x in (eta, nu, a_b, eta_e, nu_d)]
+    fused.step(*rows)
+    src = ReferenceTracking(reference_for(sc), np.zeros((1, 3)))
+    t_q = [10.0]
+
+    def errors_array():
+        t_q[0] += 0.01
+        return src.errors(t_q[0], eta)
+
+    def errors_float():
+        t_q[0] += 0.01
+        return src.errors1(t_q[0], rows[0])
+
+    # 30 vehicles: 30 fused steps against one vectorised step (the composed-mode choice).
+    ctrl30 = FixedTimeController(
+        sc.gains, 30, VehicleParams(), sc.saturate, sample_period_s=sc.sample_period_s
+    )
+    big = [np.repeat(x, 30, axis=0) for x in (eta, nu, a_b, eta_e, nu_d)]
+    ctrl30.step(*big)
+    fused30 = [ScalarStep(sc.gains, VehicleParams(), sc.saturate,
+                          sample_period_s=sc.sample_period_s) for _ in range(30)]
+    for f in fused30:
+        f.step(*rows)
     plant = FleetPlant(
         VehicleParams(), sc.eta0(), sc.nu0(), sc.disturbance_delta, sc.plant_substep_s
     )
@@ -595,6 +625,12 @@ def step_costs(repeat: int = 7, number: int = 300) -> dict:
 
     return {
         'controller_step_n1': round(median_us(lambda: ctrl.step(eta, nu, a_b, eta_e, nu_d)), 1),
+        'controller_step_fused_n1': round(median_us(lambda: fused.step(*rows)), 1),
+        'errors_array_n1': round(median_us(errors_array), 1),
+        'errors_float_n1': round(median_us(errors_float), 1),
+        'controller_step_n30_vectorised': round(median_us(lambda: ctrl30.step(*big)), 1),
+        'controller_step_30_fused': round(median_us(
+            lambda: [f.step(*rows) for f in fused30]), 1),
         'plant_advance_3_vehicles': round(median_us(lambda: plant.advance(0.01)), 1),
         'plant_measure_3_vehicles': round(median_us(plant.measure), 1),
         'method': f'timeit, median of {repeat} repeats of {number} calls',
@@ -996,6 +1032,17 @@ def _print_steps(res: dict) -> None:
     print(
         f'   controller step, N = 1 (FixedTimeController.step): {s["controller_step_n1"]:8.1f} us'
     )
+    if 'controller_step_fused_n1' in s:
+        print(f'   controller step, N = 1, fused (ScalarStep.step):   '
+              f'{s["controller_step_fused_n1"]:8.1f} us   (the node\'s path)')
+        print(f'   reference errors, arrays (errors):                  '
+              f'{s["errors_array_n1"]:8.1f} us')
+        print(f'   reference errors, floats (errors1):                 '
+              f'{s["errors_float_n1"]:8.1f} us   (the node\'s path)')
+        print(f'   controller step, N = 30 vectorised (one call):      '
+              f'{s["controller_step_n30_vectorised"]:8.1f} us')
+        print(f'   controller step, 30 fused steps:                    '
+              f'{s["controller_step_30_fused"]:8.1f} us')
     print(
         f'   plant advance 10 ms, 3 vehicles (FleetPlant.advance): '
         f'{s["plant_advance_3_vehicles"]:6.1f} us'
