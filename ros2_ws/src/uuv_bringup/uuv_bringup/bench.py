@@ -135,17 +135,10 @@ TARGETS = {
 
 
 def machine_info() -> dict:
-    """Date, CPU model (/proc/cpuinfo), cores, Python, rclpy and numpy versions, load average."""
+    """Date, CPU model, cores, Python, rclpy, numpy and its SIMD dispatch, libc, load average."""
     import importlib.metadata as md
 
-    cpu = platform.processor() or 'unknown'
-    try:
-        for line in Path('/proc/cpuinfo').read_text().splitlines():
-            if line.startswith('model name'):
-                cpu = line.split(':', 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from uuv_bringup.machine import describe
 
     def version(*dists: str) -> str:
         for d in dists:
@@ -155,13 +148,11 @@ def machine_info() -> dict:
                 continue
         return 'unknown'
 
+    m = describe()
     return {
         'date': _dt.datetime.now().astimezone().isoformat(timespec='seconds'),
-        'cpu': cpu,
-        'cores': os.cpu_count(),
-        'python': platform.python_version(),
+        **m,
         'rclpy': version('ros-jazzy-rclpy', 'rclpy'),
-        'numpy': version('numpy'),
         'rmw': os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp'),
         'loadavg_start': _loadavg(),
     }
@@ -955,7 +946,8 @@ def print_table(res: dict) -> None:
     print(
         f'bench {m["date"]}  {m["cpu"]}, {m["cores"]} cores, Python {m["python"]}, '
         f'rclpy {m["rclpy"]}, '
-        f'numpy {m["numpy"]}, {m["rmw"]}'
+        f'numpy {m["numpy"]} (SIMD {"/".join(m["numpy_simd"]["dispatched"]) or "-"}), '
+        f'{m["libc"]}, {m["rmw"]}'
     )
     print(
         f'load average at start {m["loadavg_start"]}, at end {m.get("loadavg_end")}'

@@ -32,7 +32,7 @@ import sys
 import time
 
 import numpy as np
-from uuv_bringup import analysis
+from uuv_bringup import analysis, machine
 from uuv_bringup.batch import simulate
 from uuv_bringup.metrics import batch_metrics, BatchMetrics, excess_turn_rad
 from uuv_bringup.paths import REPO
@@ -292,6 +292,8 @@ def main(argv=None) -> int:
         f'({(samples - 1) * dt:.1f} s simulated), tolerance {TOLERANCE_M} m, '
         f'fixed-time bound T_max = {t_max:.2f} s '
         f'(Lemma 2 with theta = 1). Wall time {time.monotonic() - t_start:.0f} s.',
+        '',
+        f'Machine: {machine.one_line()}.',
         '',
         '## The six scenarios, through the ROS 2 graph (bags in `bags/`)',
         '',
