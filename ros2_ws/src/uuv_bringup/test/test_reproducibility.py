@@ -1,6 +1,7 @@
 """
-What reproduces across CPUs (issue 14): the graph's arithmetic does not depend on numpy's
-CPU dispatch; the batch core's does (numpy's AVX-512 ``power``), which is why results files
+What reproduces across CPUs (issue 14).
+
+The graph's arithmetic does not depend on numpy's CPU dispatch; the batch core's does (numpy's AVX-512 ``power``), which is why results files
 record the machine (uuv_bringup/machine.py; docs/results-paper.md, "Reproducibility").
 
 A subprocess with ``NPY_DISABLE_CPU_FEATURES`` set to the dispatch targets beyond numpy's

@@ -63,7 +63,6 @@ import datetime as _dt
 import json
 import os
 from pathlib import Path
-import platform
 import re
 import shutil
 import statistics

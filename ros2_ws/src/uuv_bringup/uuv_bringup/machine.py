@@ -42,7 +42,7 @@ def numpy_simd() -> dict:
 
 
 def describe() -> dict:
-    """CPU, cores, Python, numpy and its SIMD dispatch, the C library."""
+    """Return the CPU, cores, Python, numpy and its SIMD dispatch, the C library."""
     import numpy as np
 
     libc, libc_version = platform.libc_ver()
@@ -57,7 +57,7 @@ def describe() -> dict:
 
 
 def one_line(d: dict | None = None) -> str:
-    """The machine on one line, for a results file."""
+    """Return the machine on one line, for a results file."""
     d = describe() if d is None else d
     simd = d['numpy_simd']
     return (f'{d["cpu"]}, {d["cores"]} cores, Python {d["python"]}, numpy {d["numpy"]} '
