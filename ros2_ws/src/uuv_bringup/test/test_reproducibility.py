@@ -2,7 +2,8 @@
 What reproduces across CPUs (issue 14).
 
 The graph's arithmetic does not depend on numpy's CPU dispatch; the batch core's does
-(numpy's AVX-512 ``power``), which is why results files record the machine (uuv_bringup/machine.py; docs/results-paper.md, "Reproducibility").
+(numpy's AVX-512 ``power``), which is why results files record the machine
+(uuv_bringup/machine.py; docs/results-paper.md, "Reproducibility across machines").
 
 A subprocess with ``NPY_DISABLE_CPU_FEATURES`` set to the dispatch targets beyond numpy's
 AVX2 level stands in for a CPU without AVX-512 (an AMD EPYC of the Zen 2/3 generation).
