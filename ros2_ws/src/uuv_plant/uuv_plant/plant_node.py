@@ -241,14 +241,15 @@ class PlantNode(Node):
         self.wall_last = time.monotonic()
         meas = self.noise.apply(self.plant.measure())
         t = self.k * self.dt
-        self.clock_pub.publish(cdr.clock_cdr(t))
-        self.published['/clock'] += 1
         eta, nu, a_b = meas.eta.tolist(), meas.nu.tolist(), meas.a_b.tolist()
         sent = self._pub_wall[self.k % RESPONSE_RING]
         for j in range(self.n):
             self.odom_pubs[j].publish(cdr.odometry_cdr(self.odom_prefix[j], t, eta[j], nu[j]))
             self.accel_pubs[j].publish(cdr.accel_cdr(self.accel_prefix[j], t, a_b[j]))
             sent[j] = time.monotonic()
+        # /clock last: only the recorder (and tools) read it, the controllers start meanwhile.
+        self.clock_pub.publish(cdr.clock_cdr(t))
+        self.published['/clock'] += 1
         for key in self.stream_keys:
             self.published[key] += 1
 
