@@ -45,6 +45,7 @@ from uuv_ft_controller.slice import slice_for
 from uuv_msgs_py import names
 from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, parse_status, write_failure
 
+from . import viewer_core
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
 from .paths import DEFAULT_SCENARIO, REPO
@@ -136,7 +137,23 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument('--max-bag-duration', type=_positive_float, metavar='S',
                    help='split the bag into files of this many simulated seconds')
     p.add_argument('--quiet', action='store_true', help='no progress lines')
+    # The live view (uuv_bringup.viewer_node): a Foxglove WebSocket server for Foxglove/Lichtblick.
+    p.add_argument('--view', nargs='?', const=viewer_core.DEFAULT_PORT, metavar='PORT',
+                   type=viewer_core.port_number, help='serve the fleet live to Foxglove or '
+                   f'Lichtblick on PORT (default {viewer_core.DEFAULT_PORT}; 0: any free port)')
+    p.add_argument('--view-host', metavar='HOST', help='with --view: the address to listen on '
+                   f'(default {viewer_core.DEFAULT_HOST}, this machine only)')
+    p.add_argument('--view-rate', type=_positive_float, metavar='HZ', help='with --view: at '
+                   'most HZ messages per wall second per topic (default '
+                   f'{viewer_core.DEFAULT_RATE_HZ:g})')
     ns = p.parse_args(argv)
+    if ns.view is None and (ns.view_host is not None or ns.view_rate is not None):
+        raise UsageError('--view-host/--view-rate need --view')
+    if ns.view is not None:
+        try:
+            viewer_core.check_bind(ns.view_host or viewer_core.DEFAULT_HOST, ns.view)
+        except ValueError as err:
+            raise UsageError(str(err)) from None
     if ns.no_record and (ns.max_bag_size or ns.max_bag_duration):
         raise UsageError('--max-bag-size/--max-bag-duration need a recorder; allowed without '
                          '--no-record')
@@ -405,6 +422,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     recorder = None
+    viewer = None
     try:
         if record:
             recorder = Child(
@@ -430,6 +448,25 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             logdir,
         )
         children.append(reference)
+        if ns.view is not None:  # the live view: it serves clients, the mission never waits for it
+            viewer = Child(
+                'viewer',
+                'uuv_bringup.viewer_node',
+                {
+                    'vehicles': sc.n_vehicles,
+                    'host': ns.view_host or viewer_core.DEFAULT_HOST,
+                    'port': ns.view,
+                    'rate_hz': float(ns.view_rate or viewer_core.DEFAULT_RATE_HZ),
+                    'report': str(repdir / 'viewer.json'),
+                },
+                env,
+                logdir,
+                on_status=lambda st: st['event'] == 'viewer' and print(
+                    f'run_fleet: live view at {st["url"]} (Foxglove or Lichtblick: open a '
+                    'Foxglove WebSocket connection; layout docs/foxglove-layout.json)',
+                    flush=True),
+            )
+            children.append(viewer)
         controllers = []
         if ns.compose:
             c = Child(
@@ -548,6 +585,8 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
               'with free space', file=sys.stderr)
         return ExitCode.DISK_FULL
     finally:
+        if viewer is not None:
+            _stop([viewer])
         for c in children:
             if c.poll() is None:
                 c.proc.kill()
