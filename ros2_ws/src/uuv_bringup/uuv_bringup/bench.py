@@ -37,6 +37,13 @@ Benchmarks of the fleet simulator, measured in one run and printed as one table.
    samples published more than one period late, and the mission's wall time
    against its simulated time (all from the plant's report).
 
+9. ``viewer``: the cost of the live view when nobody watches. The 3-vehicle lockstep mission
+   (recording on) without ``--view`` and with ``--view 0`` and no client, interleaved,
+   ``repeats`` times each: the median real-time factors and their ratio (target >= 0.95:
+   the viewer subscribes nothing while no client is connected). One more run with a client
+   (uuv_bringup.viewer_client) subscribed to every channel shows what watching costs.
+   Not in the ``--quick`` default; ``--quick --only viewer`` runs it once each, 2 s.
+
 ``--only SECTION`` (repeatable) runs only those sections, e.g.
 ``python scripts/bench.py --only real_time`` for the real-time figures.
 ``--quick``: 2 s graph runs for N = 3 (default) and N = 10 (composed) only, a
@@ -92,6 +99,7 @@ FULL = {
     'real_time': [(3, 30.0, 'default'), (10, 30.0, 'default'), (30, 300.0, 'compose')],
     'mission_length': (None, 3600.0, 100800.0),  # the whole path (154.2 s), 1 h, 28 h
     'soak_s': 3600.0,  # a 1 h lockstep mission, memory sampled every simulated minute
+    'viewer': (3, 20.0, 3),  # (vehicles, simulated s, repeats of each variant)
 }
 QUICK = {
     'graph': [(3, 2.0), (10, 2.0)],
@@ -103,9 +111,10 @@ QUICK = {
     'real_time': [(3, 2.0, 'default')],
     'mission_length': (None, 100800.0),
     'soak_s': 125.0,
+    'viewer': (3, 2.0, 1),  # only with --only viewer
 }
 SECTIONS = ('graph', 'step_cost_us', 'trigger', 'batch', 'dds_round_trip', 'real_time',
-            'mission_length', 'soak')
+            'mission_length', 'soak', 'viewer')
 START_UP_TARGET_S = 5.0
 """Launcher start to "mission started", whatever the mission's length (issue 13)."""
 SOAK_GROWTH_TARGET = 0.05
@@ -533,6 +542,75 @@ def run_soak(duration_s: float, workdir: Path) -> dict:
     return row
 
 
+VIEWER_TARGET = 0.95
+"""RTF with --view and no client, relative to the RTF without it (issue 15)."""
+
+
+def _viewer_run(n: int, duration_s: float, out: Path, view: bool, client: bool = False) -> dict:
+    """One lockstep mission (recording on), with ``--view 0`` or not; a client if asked."""
+    from uuv_bringup import viewer_client, viewer_core
+
+    cmd = _fleet_cmd(n, duration_s, out, ['--view', '0'] if view else [])
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=REPO)
+    lines: list[str] = []
+    watcher = None
+    seen: dict = {}
+    for line in proc.stdout:
+        lines.append(line.rstrip())
+        m = re.search(r'live view at (ws://\S+) ', line)
+        if m and client and watcher is None:
+            topics = [c.topic for c in viewer_core.channels(n)]
+
+            def watch(url=m.group(1), topics=topics):
+                try:
+                    seen['session'] = viewer_client.watch(url, topics, 3600.0, timeout_s=120.0)
+                except Exception as err:  # reported, not raised: the row says what failed
+                    seen['error'] = f'{type(err).__name__}: {err}'
+
+            watcher = threading.Thread(target=watch, daemon=True)
+            watcher.start()
+    code = proc.wait()
+    if watcher is not None:
+        watcher.join(30)
+    got = final_rtf(lines)
+    row = {'exit_status': code, 'real_time_factor': got[1] if got else None}
+    if client:
+        sess = seen.get('session')
+        row['messages'] = len(sess.messages) if sess else 0
+        if 'error' in seen:
+            row['error'] = seen['error']
+    if code != 0 or got is None:
+        row['error'] = ' | '.join(proc.stderr.read().strip().splitlines()[-3:]) or 'no RTF'
+    shutil.rmtree(out, ignore_errors=True)
+    return row
+
+
+def run_viewer(n: int, duration_s: float, repeats: int, workdir: Path) -> dict:
+    """RTF with --view and no client against without it (interleaved runs), and with a client."""
+    res: dict = {'vehicles': n, 'simulated_s': duration_s, 'repeats': repeats,
+                 'target': VIEWER_TARGET, 'without': [], 'view_no_client': []}
+    for k in range(repeats):
+        for key, view in (('without', False), ('view_no_client', True)):
+            print(f'bench: viewer {key} {k + 1}/{repeats} ...', file=sys.stderr, flush=True)
+            res[key].append(_viewer_run(n, duration_s, workdir / f'viewer_{key}_{k}', view))
+    print('bench: viewer with a client ...', file=sys.stderr, flush=True)
+    res['view_client'] = _viewer_run(n, duration_s, workdir / 'viewer_client', True, True)
+    med = {}
+    for key in ('without', 'view_no_client'):
+        rtfs = [r['real_time_factor'] for r in res[key] if r['real_time_factor'] is not None]
+        med[key] = statistics.median(rtfs) if len(rtfs) == repeats else None
+    res['median_rtf'] = med
+    if None in med.values():
+        res['error'] = 'a run failed: ' + '; '.join(
+            r.get('error', '') for key in ('without', 'view_no_client') for r in res[key]
+            if 'error' in r)
+        return res
+    res['ratio_median'] = med['view_no_client'] / med['without']
+    res['met'] = res['ratio_median'] >= VIEWER_TARGET
+    return res
+
+
 def _profile_graph(root: int, seconds: float, workdir: Path, into: dict) -> None:
     time.sleep(0.5)
     targets = {}
@@ -941,7 +1019,29 @@ def print_table(res: dict) -> None:
         _print_mission_length(res)
     if 'soak' in res:
         _print_soak(res)
+    if 'viewer' in res:
+        _print_viewer(res)
     _print_targets_profile(res)
+
+
+def _print_viewer(res: dict) -> None:
+    v = res['viewer']
+    print(f'\n9. Live view (run_fleet.py --view 0, {v["vehicles"]} vehicles, lockstep, recording '
+          f'on, {v["simulated_s"]:g} s simulated, runs interleaved)')
+    for key, label in (('without', 'without --view'), ('view_no_client', '--view, no client')):
+        rtfs = ', '.join('fail' if r['real_time_factor'] is None else
+                         f'{r["real_time_factor"]:.2f}' for r in v[key])
+        print(f'   {label:<20} RTF {rtfs}')
+    c = v['view_client']
+    print(f'   {"--view, one client":<20} RTF '
+          f'{"fail" if c["real_time_factor"] is None else format(c["real_time_factor"], ".2f")}'
+          f' (subscribed to every channel; {c.get("messages", 0)} messages received)')
+    if 'error' in v:
+        print(f'   error: {v["error"]}')
+        return
+    print(f'   median RTF {v["median_rtf"]["view_no_client"]:.2f} with --view (no client) / '
+          f'{v["median_rtf"]["without"]:.2f} without = {100 * v["ratio_median"]:.1f} % '
+          f'(target >= {100 * v["target"]:.0f} %: {"met" if v["met"] else "MISSED"})')
 
 
 def _print_soak(res: dict) -> None:
@@ -1211,6 +1311,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f'bench: mission of {dur or "the whole path"} s, start-up ...',
                       file=sys.stderr, flush=True)
                 res['mission_length'].append(run_mission_length(dur, work))
+        if 'viewer' in only and (not ns.quick or ns.only):  # not in the --quick default
+            res['viewer'] = run_viewer(*cfg['viewer'], work)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     res['machine']['loadavg_end'] = _loadavg()
@@ -1223,6 +1325,7 @@ def main(argv: list[str] | None = None) -> int:
     failed += [r for r in res.get('real_time', []) if 'error' in r]
     failed += [r for r in res.get('mission_length', []) if 'error' in r]
     failed += [res['soak']] if 'error' in res.get('soak', {}) else []
+    failed += [res['viewer']] if 'error' in res.get('viewer', {}) else []
     return (
         1
         if failed or 'error' in res.get('batch', {}) or 'error' in res.get('dds_round_trip', {})
