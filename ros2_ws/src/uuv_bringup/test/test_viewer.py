@@ -170,6 +170,9 @@ def test_without_a_client_the_viewer_subscribes_nothing_and_listens_on_loopback(
     rep = _report(out)
     assert rep['max_subscriptions'] == 0 and rep['subscribed_wall_s'] == 0
     assert sum(rep['received'].values()) == 0 and sum(rep['sent'].values()) == 0
+    # Idle: its CPU time while serving is a small part of its wall time (measured: 0.03 s in
+    # 5.8 s), nothing like a busy loop or a subscription (the plant takes a whole core).
+    assert rep['serving_cpu_s'] < 0.05 * rep['serving_wall_s'] + 0.1, rep
 
 
 @pytest.fixture
@@ -226,4 +229,6 @@ def test_bench_viewer_section_quick(tmp_path):
     assert v['ratio_median'] == pytest.approx(
         v['median_rtf']['view_no_client'] / v['median_rtf']['without'])
     assert v['view_client']['exit_status'] == 0 and v['view_client']['messages'] > 0
+    assert all(r['viewer_cpu_s'] >= 0 for r in v['view_no_client'] + [v['view_client']])
+    assert 'viewer_cpu_s' not in v['without'][0]
     assert v['target'] == 0.95

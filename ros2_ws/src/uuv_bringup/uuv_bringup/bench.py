@@ -573,14 +573,25 @@ def _viewer_run(n: int, duration_s: float, out: Path, view: bool, client: bool =
     code = proc.wait()
     if watcher is not None:
         watcher.join(30)
-    got = final_rtf(lines)
-    row = {'exit_status': code, 'real_time_factor': got[1] if got else None}
+    reports = {}
+    for name in ('plant', 'viewer'):
+        try:
+            reports[name] = json.loads((out / 'reports' / f'{name}.json').read_text())
+        except (OSError, ValueError):
+            reports[name] = {}
+    # The plant's own figures (two decimals; the progress line has one).
+    sim, wall = reports['plant'].get('sim_time_s'), reports['plant'].get('mission_wall_s')
+    rtf = sim / wall if sim and wall else None
+    row = {'exit_status': code, 'real_time_factor': rtf}
+    if view:
+        row['viewer_cpu_s'] = reports['viewer'].get('serving_cpu_s')
+        row['viewer_wall_s'] = reports['viewer'].get('serving_wall_s')
     if client:
         sess = seen.get('session')
         row['messages'] = len(sess.messages) if sess else 0
         if 'error' in seen:
             row['error'] = seen['error']
-    if code != 0 or got is None:
+    if code != 0 or rtf is None:
         row['error'] = ' | '.join(proc.stderr.read().strip().splitlines()[-3:]) or 'no RTF'
     shutil.rmtree(out, ignore_errors=True)
     return row
@@ -1028,14 +1039,21 @@ def _print_viewer(res: dict) -> None:
     v = res['viewer']
     print(f'\n9. Live view (run_fleet.py --view 0, {v["vehicles"]} vehicles, lockstep, recording '
           f'on, {v["simulated_s"]:g} s simulated, runs interleaved)')
+    def cpu(r):
+        if r.get('viewer_cpu_s') is None:
+            return ''
+        return f'viewer CPU {r["viewer_cpu_s"]:.2f} s in {r["viewer_wall_s"]:.1f} s'
+
     for key, label in (('without', 'without --view'), ('view_no_client', '--view, no client')):
         rtfs = ', '.join('fail' if r['real_time_factor'] is None else
                          f'{r["real_time_factor"]:.2f}' for r in v[key])
-        print(f'   {label:<20} RTF {rtfs}')
+        cpus = '; '.join(filter(None, (cpu(r) for r in v[key])))
+        print(f'   {label:<20} RTF {rtfs}' + (f'  ({cpus})' if cpus else ''))
     c = v['view_client']
     print(f'   {"--view, one client":<20} RTF '
           f'{"fail" if c["real_time_factor"] is None else format(c["real_time_factor"], ".2f")}'
-          f' (subscribed to every channel; {c.get("messages", 0)} messages received)')
+          f' (subscribed to every channel; {c.get("messages", 0)} messages received; '
+          f'{cpu(c)})')
     if 'error' in v:
         print(f'   error: {v["error"]}')
         return

@@ -21,7 +21,8 @@ transient-local, and are sent again to each new subscriber. Each channel is thro
 At start it prints a status line for the launcher: ``{"event": "viewer", "url": ...}``.
 Parameters (read once, read-only): ``vehicles`` (>= 1), ``host``, ``port`` (0: any free
 port), ``rate_hz`` (> 0), ``report`` (JSON written at exit: messages received and sent per
-topic, the most fleet subscriptions held, and how long; '' = none). A port that cannot be
+topic, the most fleet subscriptions held and for how long, the wall and CPU seconds of the
+process since it started serving; '' = none). A port that cannot be
 bound is one line, exit status 2.
 """
 
@@ -134,6 +135,7 @@ class ViewerNode(Node):
         self._since: float | None = None
         self._time_sent_ns = -1
         emit('viewer', url=self.url, port=self.server.port, host=v['host'])
+        self._serving = (time.monotonic(), time.process_time())  # what serving costs, from here
 
     # ---- subscriptions follow the clients
 
@@ -278,6 +280,8 @@ class ViewerNode(Node):
                 'subscriptions_at_end': len(self.subs),
                 'subscribed_wall_s': round(self.subscribed_s, 3),
                 'unreadable_messages': self.view.bad_messages,
+                'serving_wall_s': round(time.monotonic() - self._serving[0], 3),
+                'serving_cpu_s': round(time.process_time() - self._serving[1], 3),
             }
             Path(self.report_path).write_text(json.dumps(rep, indent=1))
 
