@@ -1039,6 +1039,7 @@ def _print_viewer(res: dict) -> None:
     v = res['viewer']
     print(f'\n9. Live view (run_fleet.py --view 0, {v["vehicles"]} vehicles, lockstep, recording '
           f'on, {v["simulated_s"]:g} s simulated, runs interleaved)')
+
     def cpu(r):
         if r.get('viewer_cpu_s') is None:
             return ''
