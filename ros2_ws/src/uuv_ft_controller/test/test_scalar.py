@@ -10,6 +10,7 @@ pin (issue 13).
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -103,7 +104,8 @@ def _sync(fast: ScalarStep, ref: ArrayStep) -> None:
     fast._cs_prev = (float(c._J_prev[0, 0, 0]), float(c._J_prev[0, 1, 0]))  # (cos, sin)
 
 
-def _pinned_mission(gains: ControllerGains, samples: int, eta0) -> int:
+def _pinned_mission(gains: ControllerGains, samples: int, eta0,
+                    retune: tuple[int, ControllerGains] | None = None) -> int:
     """
     Step both implementations on the same measurements for ``samples``; return the events.
 
@@ -115,6 +117,7 @@ def _pinned_mission(gains: ControllerGains, samples: int, eta0) -> int:
     difference there (numpy's vectorised pow against libm's, or an operation order) becomes
     ~1e-4 in zh2 at the next sample (measured; docs/speed.md, "The fused step"). The free
     runs are compared in test_free_running_steps_agree_closely.
+    ``retune`` (k, gains): both are retuned to ``gains`` before sample k.
     """
     nominal = VehicleParams()
     fast = ScalarStep(gains, nominal, sample_period_s=DT)
@@ -129,6 +132,9 @@ def _pinned_mission(gains: ControllerGains, samples: int, eta0) -> int:
         applied = None if k == 0 else veh.applied
         if k > 0:
             _sync(fast, ref)
+        if retune is not None and k == retune[0]:
+            fast.retune(retune[1])
+            ref.retune(retune[1])
         r = ref.step(veh.eta, nu, a_b, eta_e[0], nu_d[0], tau_applied=applied)
         f = fast.step(veh.eta.tolist(), nu.tolist(), a_b.tolist(), eta_e[0].tolist(),
                       nu_d[0].tolist(), tau_applied=None if applied is None else applied.tolist())
@@ -218,3 +224,109 @@ def test_scalar_reference_matches_the_array_reference():
         e, nd = src.errors1(t, eta.tolist())
         ea, nda = src.errors(t, eta[None, :])
         assert _close(e, ea[0]) and _close(nd, nda[0]), t
+
+
+RETUNES = {
+    'L 1 -> 100': ({}, {'L': 100.0}),
+    'event -> dynamic': ({}, {'trigger': 'dynamic', 'dyn_eta0': 0.5}),
+    'dynamic, L 1 -> 20': ({'trigger': 'dynamic', 'dyn_eta0': 0.5},
+                           {'trigger': 'dynamic', 'dyn_eta0': 0.5, 'L': 20.0}),
+    'robust -> time': ({'trigger': 'robust'}, {'trigger': 'time'}),
+    'time -> event, heartbeat': ({'trigger': 'time', 'max_inter_event_s': 0.2},
+                                 {'trigger': 'event', 'max_inter_event_s': 0.2, 'L': 50.0}),
+}
+
+
+@pytest.mark.parametrize('name', list(RETUNES))
+def test_fused_step_matches_the_reference_across_a_retune(name):
+    """Both retuned before sample 700 of 1500: every output still within 1e-12, events equal."""
+    before, after = (ControllerGains(**kw) for kw in RETUNES[name])
+    p0, _ = PathReference(SPath()).evaluate1(0.0)
+    eta0 = tuple(p + d for p, d in zip(p0, (0.5, -0.4, 0.1)))
+    with_retune = _pinned_mission(before, 1500, eta0, retune=(700, after))
+    assert with_retune > 5
+
+
+def test_free_running_steps_agree_across_a_retune():
+    """Without synchronisation: L 1 -> 100 at sample 150 of 300, events identical."""
+    nominal = VehicleParams()
+    gains = ControllerGains()
+    fast = ScalarStep(gains, nominal, sample_period_s=DT)
+    ref = ArrayStep(gains, nominal, sample_period_s=DT)
+    p0, _ = PathReference(SPath()).evaluate1(0.0)
+    veh = _Vehicle(tuple(p + d for p, d in zip(p0, (0.5, -0.4, 0.1))), nominal.m, echo=True)
+    src = ReferenceTracking(PathReference(SPath()), np.zeros((1, 3)))
+    causes = []
+    for k in range(300):
+        if k == 150:
+            fast.retune(ControllerGains(L=100.0))
+            ref.retune(ControllerGains(L=100.0))
+        t = k * DT
+        nu, a_b = veh.body()
+        eta_e, nu_d = src.errors(t, veh.eta[None, :])
+        applied = None if k == 0 else veh.applied
+        r = ref.step(veh.eta, nu, a_b, eta_e[0], nu_d[0], tau_applied=applied)
+        f = fast.step(veh.eta.tolist(), nu.tolist(), a_b.tolist(), eta_e[0].tolist(),
+                      nu_d[0].tolist(), tau_applied=None if applied is None else applied.tolist())
+        _agree(f, r, k)
+        causes.append(r.cause)
+        veh.advance(r.tau, t)
+    assert 'chi>=L' in causes[150:]  # the retuned rule fired (and both agreed on it)
+
+
+def _state(step):
+    """Everything a ScalarStep carries from sample to sample except the rule's constants."""
+    return (step.eta_a, step.eta_a_dot, step.zh1, step.zh2, step.x_hat, step.w_hat_eso,
+            step.ad, step.tau, step.held, step.started, step._cs_prev)
+
+
+@pytest.mark.parametrize('impl', [ScalarStep, ArrayStep])
+def test_a_retune_keeps_the_state_and_changes_the_rule(impl):
+    """Observer, filter, held wrench and hold count survive; the rule is the new gains'."""
+    gains = ControllerGains(trigger='dynamic', dyn_eta0=0.5)
+    step = impl(gains, VehicleParams(), sample_period_s=DT)
+    rng = np.random.default_rng(5)
+    for k in range(50):
+        step.step(*[rng.normal(size=3).tolist() for _ in range(5)],
+                  tau_applied=None if k == 0 else rng.normal(size=3).tolist())
+    if impl is ScalarStep:
+        kept, eta_d = copy.deepcopy(_state(step)), step.eta_d
+    else:
+        c = step.ctrl
+        kept = copy.deepcopy((c.observer.__dict__, c.filter.ad, c.trigger.tau, c.trigger.held,
+                              c.trigger.started, c._J_prev))
+        eta_d = c.trigger.rule.eta_d.copy()
+    assert eta_d != pytest.approx(0.5)  # the dynamic variable has moved: something to keep
+    step.retune(ControllerGains(trigger='dynamic', dyn_eta0=0.5, L=20.0))
+    if impl is ScalarStep:
+        assert _same(_state(step), kept) and step.eta_d == eta_d
+        assert step.L == 20.0 and step.mode.value == 'dynamic' and step.gains.L == 20.0
+        step.retune(ControllerGains(trigger='time'))
+        assert step.mode.value == 'time' and _same(_state(step), kept)
+    else:
+        c = step.ctrl
+        assert _same((c.observer.__dict__, c.filter.ad, c.trigger.tau, c.trigger.held,
+                      c.trigger.started, c._J_prev), kept)
+        assert np.array_equal(c.trigger.rule.eta_d, eta_d)
+        assert c.trigger.rule.L == 20.0 and step.gains.L == 20.0 and c.gains.L == 20.0
+        step.retune(ControllerGains(trigger='time'))
+        assert c.trigger.mode.value == 'time'
+
+
+def _same(a, b) -> bool:
+    """Equal, arrays included (nested tuples, lists and dicts)."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+@pytest.mark.parametrize('impl', [ScalarStep, ArrayStep])
+def test_a_retune_refuses_anything_but_the_trigger_rule(impl):
+    step = impl(ControllerGains(), VehicleParams(), sample_period_s=DT)
+    with pytest.raises(ValueError, match='gains.alpha: cannot change while running'):
+        step.retune(ControllerGains(alpha=0.3))
+    assert step.gains == ControllerGains()  # refused: nothing changed

@@ -16,6 +16,11 @@ trigger rule and k1 reading; the consistent law; the implicit filter) and
 :class:`ArrayStep`, the reference implementation behind the same one-vehicle interface,
 otherwise (the literal law of eq. 40 as printed, the explicit filter).
 
+Both take ``retune(gains)``: a new trigger rule (L, the trigger choice: the
+:data:`RULE_FIELDS`) from the next sample on, the rest of the state kept (observer, filter,
+held wrench); the controller node calls it when ``gains.L`` or ``gains.trigger`` is set while
+running, and the pin covers it (test_scalar.py, across a retune).
+
 Notation as the paper's (observer.py, law.py, nonlinear_filter.py, trigger.py): world-frame
 eta = (x, y, psi), body nu = (u, v, r), a_b the measured acceleration, tau the body wrench
 (N, N, N m), eta_e and nu_d from the error source, e2 = eta_dot - ad, e0 = tau_ref - tau_c,
@@ -34,8 +39,14 @@ from uuv_msgs_py.vehicle import VehicleParams
 from .controller import FixedTimeController
 from .gains import ControllerGains, LawForm, ObserverKind, TriggerMode, WrenchSource
 from .nonlinear_filter import _solve_scalar
+from .trigger import DynamicRule, make_rule, RuleContext, TriggerRule
 
-__all__ = ['VehicleOutput', 'ScalarStep', 'ArrayStep', 'vehicle_step', 'fast_path_covers']
+__all__ = ['VehicleOutput', 'ScalarStep', 'ArrayStep', 'vehicle_step', 'fast_path_covers',
+           'RULE_FIELDS', 'retuned_rule']
+
+RULE_FIELDS = ('trigger', 'L', 'max_inter_event_s', 'sigma', 'e0_cap', 'dyn_lambda',
+               'dyn_theta', 'dyn_eta0')
+"""The gains the trigger rule is built from (trigger.make_rule): all a retune may change."""
 
 Vec = Sequence[float]
 
@@ -118,15 +129,8 @@ class ScalarStep:
         self.k2 = tuple(float(x) for x in np.broadcast_to(ref.k2, (3,)))
         self.use_applied = g.observer_wrench is not WrenchSource.COMMANDED
         self.echo_wait = ref.echo_wait_samples
-        rule = ref.trigger.rule
-        self.mode = rule.mode
-        self.L = getattr(rule, 'L', 0.0)
-        self.max_hold = getattr(rule, 'max_hold', 0)
-        if self.mode in (TriggerMode.ROBUST, TriggerMode.DYNAMIC):
-            self.sigma, self.gamma = rule.sigma, rule.gamma
-        if self.mode is TriggerMode.DYNAMIC:
-            self.theta, self.decay, self.gain = rule.theta, rule.decay, rule.gain
-            self.eta_d = rule.eta0
+        self.mode = None
+        self._take_rule(ref.trigger.rule)
         # State: observer, filter, trigger, the rotation of the previous sample.
         self.eta_a = self.eta_a_dot = self.zh1 = self.zh2 = None  # fixed-time observer
         self.x_hat = self.w_hat_eso = self.eso_eta_dot = self.eps = None  # ESO
@@ -140,6 +144,32 @@ class ScalarStep:
     @property
     def fixed_time_bound_s(self) -> float:
         return self.reference.fixed_time_bound_s
+
+    def _take_rule(self, rule: TriggerRule) -> None:
+        """Take the constants of trigger rule ``rule``; the dynamic variable only if new."""
+        was_dynamic = self.mode is TriggerMode.DYNAMIC
+        self.mode = rule.mode
+        self.L = getattr(rule, 'L', 0.0)
+        self.max_hold = getattr(rule, 'max_hold', 0)
+        if self.mode in (TriggerMode.ROBUST, TriggerMode.DYNAMIC):
+            self.sigma, self.gamma = rule.sigma, rule.gamma
+        if self.mode is TriggerMode.DYNAMIC:
+            self.theta, self.decay, self.gain = rule.theta, rule.decay, rule.gain
+            if not was_dynamic:
+                self.eta_d = rule.eta0
+
+    def retune(self, gains: ControllerGains) -> None:
+        """
+        Switch to the trigger rule of ``gains`` from the next sample on; keep all other state.
+
+        Only the :data:`RULE_FIELDS` may differ from the current gains (ValueError otherwise).
+        The observer, the filter, the held wrench and the samples it has been held stay; so
+        does the dynamic rule's variable if the rule stays ``dynamic`` (it starts at
+        ``dyn_eta0`` when the rule becomes ``dynamic``). :meth:`ArrayStep.retune` does the
+        same to the reference implementation (test_scalar.py pins the two across a retune).
+        """
+        self._take_rule(retuned_rule(self.gains, gains, self.reference))
+        self.gains = gains
 
     # --- observer ----------------------------------------------------------------------------
     def _J_minv(self, c: float, s: float, tau: Vec) -> tuple:
@@ -314,6 +344,15 @@ class ArrayStep:
     def fixed_time_bound_s(self) -> float:
         return self.ctrl.fixed_time_bound_s
 
+    def retune(self, gains: ControllerGains) -> None:
+        """Switch to the trigger rule of ``gains``; as :meth:`ScalarStep.retune`."""
+        old = self.ctrl.trigger.rule
+        rule = retuned_rule(self.gains, gains, self.ctrl)
+        if isinstance(old, DynamicRule) and isinstance(rule, DynamicRule):
+            rule.eta_d = None if old.eta_d is None else old.eta_d.copy()
+        self.ctrl.trigger.rule = rule
+        self.ctrl.gains = self.gains = gains
+
     def step(self, eta: Vec, nu: Vec, a_b: Vec, eta_e: Vec, nu_d: Vec,
              tau_applied: Vec | None = None) -> VehicleOutput:
         """One sample (``FixedTimeController.step`` on (1, 3) arrays)."""
@@ -324,6 +363,21 @@ class ArrayStep:
         return VehicleOutput(tup(out.tau), tup(out.tau_c), bool(out.event[0]),
                              str(self.ctrl.trigger.cause[0]), float(out.chi[0]), tup(out.e0),
                              tup(out.eta_e), tup(out.e2), tup(out.w_hat))
+
+
+def retuned_rule(old: ControllerGains, new: ControllerGains,
+                 ctrl: FixedTimeController) -> TriggerRule:
+    """
+    Return the trigger rule of ``new`` in the context of ``ctrl``, as its constructor builds it.
+
+    ValueError (one line) if ``new`` differs from ``old`` in anything but :data:`RULE_FIELDS`.
+    """
+    for name in old.to_dict():
+        if name not in RULE_FIELDS and getattr(old, name) != getattr(new, name):
+            raise ValueError(f'gains.{name}: cannot change while running; allowed changes to '
+                             f'{", ".join(RULE_FIELDS)}')
+    tau_max_norm = float(np.linalg.norm(ctrl.nominal.tau_max))
+    return make_rule(new, RuleContext(ctrl.dt, ctrl.lmax, tau_max_norm))
 
 
 def vehicle_step(gains: ControllerGains, nominal: VehicleParams | None = None,
