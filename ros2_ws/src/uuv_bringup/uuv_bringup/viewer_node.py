@@ -198,10 +198,10 @@ class ViewerNode(Node):
         i, leaf = parsed
         if leaf == names.ODOM:
             self.view.odometry(i, data)
+            if self.throttle.offer(_TIME_KEY, True, now) is not None:
+                self._send_time()  # the clock first: the scene is never ahead of it
             self._offer_derived(core.SCENE_TOPIC, now)
             self._offer_derived(core.ERROR_TOPIC, now)
-            if self.throttle.offer(_TIME_KEY, True, now) is not None:
-                self._send_time()
         elif leaf == names.TRIGGER:
             derived = core.trigger_view_topic(i)
             rec = self._trigger_values(data)
@@ -255,7 +255,9 @@ class ViewerNode(Node):
         for topic in self.demand.take_resends():
             if topic in self.latched:
                 self._send(topic, *self.latched[topic])
-        for topic, item in self.throttle.due(time.monotonic()):
+        due = self.throttle.due(time.monotonic())
+        due.sort(key=lambda kv: kv[0] != _TIME_KEY)  # the clock first
+        for topic, item in due:
             if topic == _TIME_KEY:
                 self._send_time()
             elif topic in (core.SCENE_TOPIC, core.ERROR_TOPIC):
