@@ -19,6 +19,10 @@ The life of a node process, written once: build, spin (or run), stop, report, ex
   (the exit status still says it).
 * :func:`emit` / :func:`parse_status`: nodes report progress to the launcher as
   one JSON object per stdout line, not prose.
+* A run's processes carry its identifier (``UUV_RUN_ID``): :func:`run_node` starts rclpy in
+  the run's enclave (uuv_msgs_py.runguard), so that other runs and tools in the domain can be
+  told from this one; a second publisher on a stream a node subscribes ends it with
+  :attr:`ExitCode.FOREIGN_PUBLISHER` (the node's :class:`~uuv_msgs_py.runguard.StreamGuard`).
 """
 
 from __future__ import annotations
@@ -39,6 +43,8 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+
+from . import runguard
 
 __all__ = [
     'Param',
@@ -75,6 +81,9 @@ class ExitCode(enum.IntEnum):
     """The plant gave up waiting for the readiness hand-shake."""
     DISK_FULL = 5
     """A write failed on a full disk (or quota): the bag, a report or a log; one line names it."""
+    FOREIGN_PUBLISHER = 6
+    """A publisher (or participant) not of this run on the fleet's topics: the run is aborted,
+    its bag marked suspect; one line names the topic and the foreign endpoint."""
     INTERRUPTED = 130
     """SIGINT."""
     TERMINATED = 143
@@ -155,6 +164,7 @@ def status_word(code: int) -> str:
         ExitCode.TERMINATED: 'interrupted',
         ExitCode.BAD_INPUT: 'bad_input',
         ExitCode.DISK_FULL: 'disk_full',
+        ExitCode.FOREIGN_PUBLISHER: 'foreign_publisher',
     }.get(code, 'failed')
 
 
@@ -351,6 +361,11 @@ def run_node(
       return (for a caller that is not the process's entry point).
     """
     bad_input = (*bad_input, ParameterError)
+    try:
+        args = runguard.init_args(args)  # the run's enclave (UUV_RUN_ID)
+    except ValueError as err:
+        say(f'{name}: {err}')
+        return int(ExitCode.BAD_INPUT)
     rclpy.init(args=args)
     nodes: list[Any] = []
     code: ExitCode = on_signal

@@ -27,6 +27,11 @@ the paper's 3-vehicle case):
 * ``gains``: a mapping, carried here as it is; uuv_ft_controller owns and
   validates it (``uuv_ft_controller.scenario``). The launcher runs both checks
   before anything starts.
+* ``run``: who ran it (:class:`RunInfo`), written by the launcher into the scenario it
+  resolves, so ``/mission/config`` and the bag name their run: {``id``: the run identifier
+  (:data:`RUN_ID`), ``git_commit``: the checkout's commit (``-dirty`` with uncommitted
+  changes; ``unknown`` outside a git checkout), ``packages``: {name: version}}. Absent in a
+  scenario file; one given there is validated and replaced by the launcher's.
 
 Units: SI throughout (m, s, rad, N, N m); frames REP-103 (world ENU, body FLU).
 
@@ -60,6 +65,8 @@ __all__ = [
     'LinkSpec',
     'SPath',
     'MissionError',
+    'RunInfo',
+    'RUN_ID',
     'load_mission',
     'read_mission_file',
     'default_vehicles',
@@ -137,6 +144,14 @@ MAX_ANGLE = 2 * math.pi
 _NAME = re.compile(r'[A-Za-z0-9_.+-]{1,64}')
 """A mission name: it becomes part of the default run folder (runs/<date>-<time>_<name>)."""
 
+RUN_ID = re.compile(r'[A-Za-z0-9]+(?:-[A-Za-z0-9]+)*')
+"""A run identifier: letters and digits in groups joined by single dashes, at most 64
+characters (the launcher's: ``20261215-101500-3fa2c1d4e5f6``); it is carried in the DDS
+enclave of the run's processes (uuv_msgs_py.runguard), whose names allow no other."""
+_VERSION = re.compile(r'[A-Za-z0-9_.+!-]{1,64}')
+_PACKAGE = re.compile(r'[A-Za-z0-9_.-]{1,64}')
+_COMMIT = re.compile(r'[0-9a-f]{7,64}(?:-dirty)?|unknown')
+
 
 def _within(limit: float, unit: str):
     return (lambda x: abs(x) <= limit, f'a number in [-{limit:g}, {limit:g}] {unit}')
@@ -180,6 +195,42 @@ def _span(top: float, unit: str):
 
 _SEED = (lambda x: float(x).is_integer() and 0 <= x <= MAX_SEED, 'an integer in 0..2**53')
 _NONNEG = (lambda x: x >= 0, '>= 0')
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """Who ran a mission: the run identifier, the git commit, the package versions."""
+
+    id: str  # noqa: A003 - the key's name in the document (run.id)
+    git_commit: str = 'unknown'
+    packages: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {'id': self.id, 'git_commit': self.git_commit, 'packages': dict(self.packages)}
+
+
+def _run_section(run: Any) -> RunInfo:
+    """Return the validated ``run`` section (:class:`RunInfo`)."""
+    check_keys(run, {'id', 'git_commit', 'packages'}, 'run')
+    rid = run.get('id')
+    if not (isinstance(rid, str) and len(rid) <= 64 and RUN_ID.fullmatch(rid)):
+        raise MissionError(f'run.id = {shown(rid)}: allowed up to 64 letters and digits in '
+                           'groups joined by single dashes')
+    commit = run.get('git_commit', 'unknown')
+    if not (isinstance(commit, str) and _COMMIT.fullmatch(commit)):
+        raise MissionError(f'run.git_commit = {shown(commit)}: allowed a hexadecimal commit '
+                           "(optionally -dirty) or 'unknown'")
+    packages = run.get('packages', {})
+    if not isinstance(packages, Mapping) or len(packages) > 64:
+        raise MissionError(f'run.packages = {shown(packages)}: allowed a mapping of at most 64 '
+                           'package names to versions')
+    for name, version in packages.items():
+        if not (isinstance(name, str) and _PACKAGE.fullmatch(name)):
+            raise MissionError(f'{key_path("run.packages", name)}: allowed a package name')
+        if not (isinstance(version, str) and _VERSION.fullmatch(version)):
+            raise MissionError(f'{key_path("run.packages", name)} = {shown(version)}: allowed '
+                               'a version string')
+    return RunInfo(rid, commit, MappingProxyType(dict(packages)))
 
 
 @dataclass(frozen=True)
@@ -384,6 +435,8 @@ class Mission:
     """Consensus over an acoustic channel (uuv_msgs_py.comms); None: reference tracking."""
     gains: Any = field(default_factory=lambda: MappingProxyType({}))
     """The controller's section, as given (validated by uuv_ft_controller)."""
+    run: RunInfo | None = None
+    """Who ran it (the launcher's run identifier, git commit, package versions); None: no run."""
 
     def __post_init__(self) -> None:
         # The launcher sets duration_s from an option (--duration) after loading: checked here.
@@ -454,7 +507,10 @@ class Mission:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in dict(g).items()}
 
     def to_dict(self) -> dict[str, Any]:
+        """Return the mission as plain JSON types (``run`` only when there is one)."""
+        run = {} if self.run is None else {'run': self.run.to_dict()}
         return {
+            **run,
             'name': self.name,
             'vehicles': [
                 {'eta0': list(v.eta0), 'nu0': list(v.nu0), 'offset': list(v.offset)}
@@ -560,6 +616,8 @@ class Mission:
                 if 'seed' in values:
                     values['seed'] = int(values['seed'])
                 kw[key] = spec(**values)
+        if data.get('run') is not None:
+            kw['run'] = _run_section(data['run'])
         if data.get('communication') is not None:
             n = len(kw.get('vehicles', Mission().vehicles))
             kw['communication'] = parse_communication(data['communication'], n)
