@@ -18,8 +18,10 @@ Inputs (topics)
     zero before the first), ``/uuv_<i>/trigger`` (counted only),
     ``/reference/path`` (time-stamped poses -> :class:`SampledReference`),
     ``/reference/formation`` (offset of uuv_i = poses[i-1]), ``/mission/config``
-    (scenario JSON). Times are the messages' ``header.stamp`` (simulated,
-    t = 0 at mission start).
+    (scenario JSON), ``/parameter_events`` (parameters changed while running, e.g.
+    ``gains.L``). Times are the messages' ``header.stamp`` (simulated,
+    t = 0 at mission start); a parameter event's is the recorder's (the newest sample
+    it had written when the event arrived: recorder_node.PARAMETER_EVENTS).
 
 Result (what :func:`report` returns and ``scripts/analyze_bag.py --json`` writes)::
 
@@ -69,7 +71,9 @@ Fleet (``fleet``)
     settles or there is only one vehicle), ``partial`` and ``partial_reasons``
     (the bag is known to be incomplete: metadata.yaml missing together with an
     MCAP file without its index, a truncated MCAP file, or fewer samples than
-    the scenario's duration implies), ``notes`` (anything else worth knowing).
+    the scenario's duration implies), ``notes`` (anything else worth knowing, among them
+    one line per parameter change), ``parameter_changes`` (each parameter set while running,
+    in bag order: ``t_s`` (bag time), ``node``, ``name``, ``value``; [] if none).
 
 Incomplete bags. ``AnyReader`` needs metadata.yaml and an MCAP file with its
 footer; a recorder killed mid-run leaves neither. Then the MCAP file is read
@@ -136,6 +140,7 @@ __all__ = [
     'report',
     'decode_odometry',
     'decode_wrench',
+    'decode_parameter_changes',
     'repair_bag',
     'settling_index',
     'inter_event_stats',
@@ -189,6 +194,7 @@ FLEET_KEYS = (
     'partial',
     'partial_reasons',
     'notes',
+    'parameter_changes',
 )
 
 _VEHICLE_LEAVES = (ODOM, WRENCH, TRIGGER)
@@ -209,10 +215,12 @@ _DECODE_ERRORS = (struct.error, ValueError, IndexError, OverflowError, MemoryErr
 _NETWORK_LEAVES = ('broadcast',)
 """The consensus streams read for the analysis: each vehicle's broadcasts (their stamps)."""
 _CHANNEL_LOG = '/channel/log'
+PARAMETER_EVENTS = '/parameter_events'
+"""rcl_interfaces/msg/ParameterEvent of every node, stamped by the recorder in bag time."""
 
 
 def _wanted(topic: str) -> bool:
-    if topic in LATCHED_TOPICS or topic == _CHANNEL_LOG:
+    if topic in LATCHED_TOPICS or topic in (_CHANNEL_LOG, PARAMETER_EVENTS):
         return True
     parsed = parse_vehicle_topic(topic)
     return parsed is not None and parsed[1] in _VEHICLE_LEAVES + _NETWORK_LEAVES
@@ -310,6 +318,8 @@ class BagAnalysis:
     partial_reasons: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     consensus: 'ConsensusData | None' = None
+    parameter_changes: list[dict] = field(default_factory=list)
+    """Parameters changed while running (:func:`decode_parameter_changes`), by bag time."""
 
     @property
     def partial(self) -> bool:
@@ -348,6 +358,52 @@ def decode_channel_log(raws: Sequence[bytes]) -> list[dict[str, Any]]:
                 'range_m': float(kv['range_m']), 'outcome': kv['outcome'],
             })
     return out
+
+
+_VALUE_FIELDS = {1: 'bool_value', 2: 'integer_value', 3: 'double_value', 4: 'string_value',
+                 5: 'byte_array_value', 6: 'bool_array_value', 7: 'integer_array_value',
+                 8: 'double_array_value', 9: 'string_array_value'}
+"""rcl_interfaces/msg/ParameterValue: the field that holds a value of each type."""
+
+
+def decode_parameter_changes(raws: Sequence[bytes], times_ns: Sequence[int]) -> list[dict]:
+    """
+    Return the parameters changed while running, from serialized ParameterEvents.
+
+    One entry per changed parameter (``changed_parameters``; the ``new_parameters`` of a
+    node's start are declarations, not changes): ``t_s`` (the bag time), ``node``, ``name``,
+    ``value`` (a number, bool, string or list; None if unset).
+    """
+    ts = _jazzy()
+    out = []
+    for data, t_ns in zip(raws, times_ns):
+        try:
+            msg = ts.deserialize_cdr(data, 'rcl_interfaces/msg/ParameterEvent')
+        except Exception as err:  # rosbags raises several types on corrupt bytes
+            raise BagError(f'{PARAMETER_EVENTS}: cannot decode a ParameterEvent '
+                           f'({_one_line(err)})') from None
+        for p in msg.changed_parameters:
+            field_ = _VALUE_FIELDS.get(int(p.value.type))
+            value = None if field_ is None else getattr(p.value, field_)
+            if hasattr(value, 'tolist'):
+                value = value.tolist()
+            elif isinstance(value, (list, tuple)):
+                value = list(value)
+            out.append({'t_s': t_ns / 1e9, 'node': msg.node, 'name': p.name, 'value': value})
+    return out
+
+
+def _load_parameter_changes(raw: RawBag, notes: list[str]) -> list[dict]:
+    msgs = raw.data.get(PARAMETER_EVENTS, [])
+    if not msgs:
+        return []
+    _check_type(raw, PARAMETER_EVENTS, 'rcl_interfaces/msg/ParameterEvent')
+    changes = decode_parameter_changes(msgs, raw.times[PARAMETER_EVENTS])
+    changes.sort(key=lambda c: c['t_s'])
+    for c in changes:
+        notes.append(f'parameter change at t = {c["t_s"]:.3f} s (bag time): {c["node"]} '
+                     f'{c["name"]} = {c["value"]}')
+    return changes
 
 
 def _load_consensus(raw: RawBag, sc: Scenario, vehicles: dict[str, VehicleSeries],
@@ -591,6 +647,7 @@ def _fleet_metrics(a: BagAnalysis, vm: dict[str, dict[str, Any]]) -> dict[str, A
         'partial': a.partial,
         'partial_reasons': list(a.partial_reasons),
         'notes': list(a.notes),
+        'parameter_changes': [dict(c) for c in a.parameter_changes],
     }
 
 
@@ -612,6 +669,7 @@ def analyze_bag(
             f'{path}: no /uuv_<i>/odom messages; allowed a bag recorded by the fleet recorder'
         )
     cfg, sc = _load_config(raw, notes)
+    changes = _load_parameter_changes(raw, notes)
     ref = _load_reference(raw, sc, notes)
     offsets = _load_offsets(raw, list(vehicles), sc, notes)
     for v in vehicles.values():
@@ -635,7 +693,8 @@ def analyze_bag(
             notes.append(
                 f'scenario lists {sc.n_vehicles} vehicles, the bag has odometry of {len(vehicles)}'
             )
-    a = BagAnalysis(path, label or _bag_label(path), vehicles, ref, sc, cfg, {}, partial, notes)
+    a = BagAnalysis(path, label or _bag_label(path), vehicles, ref, sc, cfg, {}, partial, notes,
+                    parameter_changes=changes)
     vm = {name: _vehicle_metrics(v, tolerance) for name, v in vehicles.items()}
     a.metrics = {'fleet': _fleet_metrics(a, vm), 'vehicles': vm}
     if sc is not None and sc.communication is not None:

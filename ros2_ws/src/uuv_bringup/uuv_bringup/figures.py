@@ -11,7 +11,8 @@ Per bag (file names get ``_<label>`` when several bags are plotted):
   jump at +-pi.
 * ``velocities.png``: u, v, r against time.
 * ``triggers.png``: trigger instants (event raster, one row per vehicle) and
-  inter-event times against time.
+  inter-event times against time; a parameter set while running (e.g. ``gains.L`` through
+  scripts/set_param.py) is a dashed vertical line at its bag time, named in the legend.
 * ``wrench.png``: commanded X, Y, N as zero-order-hold steps, with the
   actuator limits.
 
@@ -217,6 +218,11 @@ def plot_triggers(a: BagAnalysis, path: Path) -> Path:
             )
         else:
             ax1.plot([], [], 'o', color=c, label=f'{v.name}: {m["events"]} event(s)')
+    for j, c in enumerate(a.parameter_changes):
+        label = f't = {c["t_s"]:.2f} s: {c["node"]} {c["name"]} = {c["value"]}'
+        for ax in (ax0, ax1):
+            ax.axvline(c['t_s'], color='k', ls='--', lw=1.0, alpha=0.7,
+                       label=label if ax is ax1 and j < 6 else None)
     ax0.set_yticks(range(len(vs)), [v.name for v in vs])
     ax0.set_ylim(-0.7, len(vs) - 0.3)
     ax0.set_ylabel('vehicle')
