@@ -182,6 +182,32 @@ def test_metadata_yaml_as_rosbags_writes_it(tmp_path):
         assert parse_qos(ma['offered_qos_profiles']) == parse_qos(offered)
 
 
+def test_custom_data_holds_the_run_id_and_the_suspect_mark(tmp_path):
+    """The run identifier and a suspect mark: metadata.yaml custom_data, the bag still reads."""
+    w = bag_io.BagWriter(tmp_path / 'bag')
+    cid = {t: w.add_connection(t, m, q) for t, m, q in _topics()}
+    msgs = _messages(1)
+    for _, topic, t_ns, data in msgs:
+        w.write(cid[topic], t_ns, data)
+    w.custom_data['run_id'] = '20261215-101500-3fa2c1d4e5f6'
+    w.close()
+    assert bag_io.custom_data(tmp_path / 'bag') == {'run_id': '20261215-101500-3fa2c1d4e5f6'}
+    info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    assert info['rosbag2_bagfile_information']['custom_data'] == {  # rosbag2's map<str, str>
+        'run_id': '20261215-101500-3fa2c1d4e5f6'}
+    with AnyReader([tmp_path / 'bag']) as r:  # rosbags opens it as before
+        assert sorted((c.topic, t, bytes(d)) for c, t, d in r.messages()) == _expected(msgs, 1)
+    why = 'foreign publisher on /uuv_1/wrench (2 publishers, allowed 1): /injector (...)'
+    assert bag_io.mark_suspect(tmp_path / 'bag', why)
+    assert bag_io.custom_data(tmp_path / 'bag') == {
+        'run_id': '20261215-101500-3fa2c1d4e5f6', 'suspect': why}
+    assert _flat(bag_io.read_bag(tmp_path / 'bag')) == _expected(msgs, 1)
+    assert not bag_io.mark_suspect(tmp_path / 'nothing', why)  # no metadata.yaml: nothing
+    assert bag_io.custom_data(tmp_path / 'nothing') == {}
+    write(tmp_path / 'plain', 1, close=True)
+    assert bag_io.custom_data(tmp_path / 'plain') == {}
+
+
 def test_channel_qos_is_the_metadata_yaml_qos(tmp_path):
     """
     Check that AnyReader drops a channel whose QoS differs from metadata.yaml's.

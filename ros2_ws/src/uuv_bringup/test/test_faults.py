@@ -187,46 +187,22 @@ def test_two_lockstep_runs_give_identical_wrench_sequences(tmp_path, ros_env):
     assert seqs[0] == seqs[1]
 
 
-INJECT = r"""
-import math, sys, time
-import rclpy
-from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
-from uuv_msgs_py import qos
-rclpy.init()
-node = rclpy.create_node("injector")
-wp = node.create_publisher(WrenchStamped, "/uuv_1/wrench", qos.CONTROL)
-op = node.create_publisher(Odometry, "/uuv_2/odom", qos.SENSOR)
-deadline = time.monotonic() + 30
-while ((wp.get_subscription_count() < 2 or op.get_subscription_count() < 2)
-        and time.monotonic() < deadline):
-    rclpy.spin_once(node, timeout_sec=0.05)
-w = WrenchStamped(); w.header.frame_id = "uuv_1/base_link"; w.wrench.force.x = math.nan
-a = WrenchStamped(); a.header.frame_id = "uuv_1/base_link"; a.wrench.force.y = 1e9
-o = Odometry(); o.header.frame_id = "world"; o.child_frame_id = "uuv_2/base_link"
-o.pose.pose.position.x = math.inf
-for m in (w, a):
-    wp.publish(m)
-op.publish(o)
-t = time.monotonic()
-while time.monotonic() - t < 1.0:
-    rclpy.spin_once(node, timeout_sec=0.05)
-print("injected")
-"""
-
-
 def test_corrupt_messages_are_rejected_counted_and_never_used(tmp_path, ros_env):
+    """
+    A NaN and a 1e9 N wrench reach the plant, an infinite odometry the controller of uuv_2.
+
+    Injected by the controller's test-only fault hook (``UUV_TEST_FAULTS``,
+    uuv_ft_controller.controller_node.injected_faults): the controller of uuv_1 publishes the
+    two corrupt wrenches itself, on the wire (so the bag holds them and the analysis must skip
+    them), and the controller of uuv_2 takes one sample's odometry as if its x were inf. Until
+    issue 14 a second process published them; a second publisher on a stream now aborts the
+    run (test_isolation.py).
+    """
     out = tmp_path / 'bag'
-    # Long enough (simulated) that the injector, started once the mission runs, finds it
-    # still running: lockstep runs at about 7x real time.
-    proc = _start(['--duration', '80'], ros_env, out)
-    _wait_for(lambda: _mission_started(out), 120, 'the mission to start')
-    inj = subprocess.run(
-        ['python', '-c', INJECT], env=ros_env, capture_output=True, text=True, timeout=60
-    )
-    assert 'injected' in inj.stdout, inj.stderr
-    stdout, stderr = proc.communicate(timeout=240)
-    assert proc.returncode == 0, stderr
+    env = dict(ros_env, UUV_TEST_FAULTS='uuv_1:wrench_nan@1.0,uuv_1:wrench_huge@1.5,'
+               'uuv_2:odom_inf@2.0')
+    proc = run(run_fleet_cmd('--duration', '4', '--out', str(out), '--quiet'), env)
+    assert proc.returncode == 0, proc.stderr
     plant = json.loads((out / 'reports' / 'plant.json').read_text())
     assert plant['rejected_wrenches'] == 2  # NaN and 1e9 N
     assert all(abs(x) < 1e4 for row in plant['final_eta'] for x in row)
@@ -235,7 +211,9 @@ def test_corrupt_messages_are_rejected_counted_and_never_used(tmp_path, ros_env)
     logs = (out / 'logs' / 'plant.log').read_text() + (
         out / 'logs' / 'uuv_2_controller.log'
     ).read_text()
-    assert 'rejected wrench' in logs and 'rejected odometry' in logs
+    assert 'rejected wrench from uuv_1 at t=1.000 s' in logs
+    assert 'rejected wrench from uuv_1 at t=1.500 s' in logs
+    assert 'rejected odometry at t=2.000 s' in logs
     a = analysis.analyze_bag(
         out
     )  # the bag holds them (they were on the wire); the analysis skips the NaN

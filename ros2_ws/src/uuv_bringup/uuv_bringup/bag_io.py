@@ -42,6 +42,13 @@ Write errors (a full disk)
 
 Repair (:func:`repair_bag`)
     :func:`read_bag` of every topic, rewritten by :class:`BagWriter` into a complete bag.
+
+Custom data (rosbag2's ``custom_data``: string keys and values)
+    :attr:`BagWriter.custom_data` goes into metadata.yaml (and, for a one-file bag, the
+    metadata inside the MCAP file). The recorder writes the run identifier (``run_id``);
+    a bag that another run's publisher may have reached is marked ``suspect`` (the one line
+    that names the foreign publisher): by the recorder that saw it, or afterwards by the
+    launcher (:func:`mark_suspect`, metadata.yaml). :func:`custom_data` reads it back.
 """
 
 from __future__ import annotations
@@ -81,6 +88,8 @@ __all__ = [
     'qos_profile',
     'qos_metadata',
     'one_line',
+    'custom_data',
+    'mark_suspect',
     'CHUNK_SIZE',
     'METADATA_VERSION',
 ]
@@ -601,6 +610,8 @@ class BagWriter:
         self._kept_ns: int | None = None  # latest bag time in a complete chunk on disk
         self._kept_count = 0
         self._opener = opener or _open_new
+        self.custom_data: dict[str, str] = {}
+        """rosbag2 ``custom_data`` (str -> str), written at :meth:`close`."""
         self.failure: BagWriteError | None = None
         self.closed = False
         try:
@@ -664,6 +675,11 @@ class BagWriter:
         self.failure = BagWriteError(self.path, err, self._t_max, self._kept_ns,
                                      self._kept_count, closing)
         return self.failure
+
+    @property
+    def latest_ns(self) -> int | None:
+        """Return the latest bag time handed to the writer (None: no message yet)."""
+        return self._t_max
 
     @property
     def kept_ns(self) -> int | None:
@@ -791,7 +807,7 @@ class BagWriter:
             'compression_format': '',  # chunk compression is internal to the MCAP storage
             'compression_mode': '',
             'files': files,
-            'custom_data': None,
+            'custom_data': {str(k): str(v) for k, v in self.custom_data.items()} or None,
             'ros_distro': 'jazzy',
         }
 
@@ -843,6 +859,42 @@ class BagWriter:
             self.close()
         else:
             self.abort()
+
+
+# --------------------------------------------------------------------------- custom data
+
+
+def custom_data(bag: str | Path) -> dict[str, str]:
+    """Return the ``custom_data`` of a rosbag2 folder's metadata.yaml ({} if none or no file)."""
+    try:
+        info = yaml.safe_load((Path(bag) / 'metadata.yaml').read_text())
+        data = info['rosbag2_bagfile_information'].get('custom_data')
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError):
+        return {}
+    return {str(k): str(v) for k, v in data.items()} if isinstance(data, dict) else {}
+
+
+def mark_suspect(bag: str | Path, why: str) -> bool:
+    """
+    Mark a closed bag suspect: ``custom_data.suspect = why`` in its metadata.yaml (atomically).
+
+    Replaces an earlier mark (the launcher's line names the foreign publisher best). Returns
+    False if the bag has no metadata.yaml (a killed recorder's: nothing to mark) or it cannot
+    be rewritten.
+    """
+    path = Path(bag) / 'metadata.yaml'
+    try:
+        doc = yaml.safe_load(path.read_text())
+        info = doc['rosbag2_bagfile_information']
+        data = dict(info.get('custom_data') or {})
+        data['suspect'] = ' '.join(str(why).split())
+        info['custom_data'] = data
+        tmp = path.with_name('metadata.yaml.tmp')
+        tmp.write_text(_dump_yaml(doc))
+        tmp.replace(path)
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError):
+        return False
+    return True
 
 
 # --------------------------------------------------------------------------- repair

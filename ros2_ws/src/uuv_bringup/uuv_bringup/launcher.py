@@ -19,6 +19,13 @@ status line); the launcher stops every node and ends with exit status 5
 (``ExitCode.DISK_FULL``) and, last on stderr, ``run_fleet: recorder: disk full at t = T
 s, bag kept up to t = K s ...`` with the repair command. A node that cannot write its
 report, and a log that lost lines, are named on a line each; nothing is a traceback.
+
+A run owns its graph. Each run has an identifier (uuv_bringup.runinfo), given to every node
+(``UUV_RUN_ID``: their DDS enclave, uuv_msgs_py.runguard) and written with the git commit and
+the package versions into the scenario (``run``), hence /mission/config and the bag. A node
+that sees a publisher of another run (or tool) on the fleet's topics says so and exits 6; the
+launcher then stops every node, marks the bag suspect and ends with status 6
+(``ExitCode.FOREIGN_PUBLISHER``) and one line naming the topic and the foreign endpoint.
 """
 
 from __future__ import annotations
@@ -46,9 +53,11 @@ from uuv_ft_controller.slice import slice_for
 from uuv_msgs_py import names
 from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, parse_status, write_failure
 from uuv_msgs_py.mission import MissionError, parse_mission_text
+from uuv_msgs_py.runguard import RUN_ID_ENV
 from uuv_msgs_py.schema import shown
 
-from . import viewer_core
+from . import runinfo, viewer_core
+from .bag_io import mark_suspect
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
 from .paths import DEFAULT_SCENARIO, REPO
@@ -374,6 +383,10 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
     env = ros_environment()
     if domain is not None:  # the domain this run claimed (rosenv.claim_domain)
         env['ROS_DOMAIN_ID'] = str(domain)
+    # The run's identity: in the scenario the nodes read (/mission/config, the bag) and, as
+    # their DDS enclave, in every node (uuv_msgs_py.runguard).
+    sc = replace(sc, run=runinfo.run_info())
+    env[RUN_ID_ENV] = sc.run.id
     if ns.overwrite and out.exists():
         shutil.rmtree(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -401,7 +414,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         f'run_fleet: scenario {sc.name!r}, {sc.n_vehicles} vehicles, '
         f'{sc.mission_duration_s:.1f} s simulated, '
         f'{"lockstep" if lockstep else f"real time x{ns.rate_factor:g}"}, '
-        f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, out {out}'
+        f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, out {out}, run {sc.run.id}'
     )
 
     def on_plant_status(status: dict) -> None:
@@ -526,11 +539,16 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
 
         died: dict[str, str] = {}  # node name -> how it ended
         bag_failed = False
+        foreign = None  # (child, status) of a node that saw another run's publisher
         while plant.poll() is None:
             if interrupted['sig'] is not None:
                 break
+            foreign = runinfo.foreign_event(children)
+            if foreign is not None:
+                break
             for c in children:
-                if c is not plant and c.poll() is not None and c.name not in died:
+                if (c is not plant and c.poll() not in (None, ExitCode.FOREIGN_PUBLISHER)
+                        and c.name not in died):
                     died[c.name] = c.why()
                     say(f'run_fleet: /{c.name} exited early: {died[c.name]}')
             # The bag cannot be written (or a node hit a full disk): the run cannot succeed.
@@ -551,8 +569,9 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
                 if interrupted['sig'] == signal.SIGINT
                 else ExitCode.TERMINATED
             )
-        if bag_failed:
-            say('run_fleet: a write failed (see below), stopping every node')
+        if bag_failed or foreign is not None:
+            if bag_failed:
+                say('run_fleet: a write failed (see below), stopping every node')
             _stop([plant] + controllers + [reference], END_STOP_TIMEOUT_S)
             if recorder:
                 _stop([recorder], END_STOP_TIMEOUT_S)
@@ -568,6 +587,14 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
                 _stop([recorder], END_STOP_TIMEOUT_S)
         for c in children:
             c.finish_output()
+        foreign = foreign or runinfo.foreign_event(children)
+        if foreign is not None:  # another run's publisher: one line, the bag marked suspect
+            line = runinfo.foreign_line(*foreign, children, sc.run.id, bag if record else None)
+            if record and not mark_suspect(bag, line.partition(': ')[2]):
+                line = line.replace('marked suspect (custom_data.suspect in metadata.yaml)',
+                                    'suspect (its metadata.yaml could not be marked)')
+            print(line, file=sys.stderr)
+            return ExitCode.FOREIGN_PUBLISHER
         for c in children:
             if (
                 c.poll() is not None
@@ -738,8 +765,10 @@ def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed) -> 
                       f'p50 {resp["p50"]:.2f} ms, p99 {resp["p99"]:.2f} ms, '
                       f'max {resp["max"]:.2f} ms; {resp["count"]} of '
                       f'{rep_plant["samples"] * sc.n_vehicles} vehicle-samples acknowledged')
+        if rep_plant.get('run_id'):
+            print(f'\nrun: {rep_plant["run_id"]}')
         if bag is not None:
-            print(f'\nbag: {bag}')
+            print(f'{"" if rep_plant.get("run_id") else chr(10)}bag: {bag}')
     if plant_code == ExitCode.BAD_INPUT:
         print(f'run_fleet: the plant refused the scenario: {plant.last_error()}', file=sys.stderr)
         return ExitCode.BAD_INPUT

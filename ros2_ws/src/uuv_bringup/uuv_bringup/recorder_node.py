@@ -34,6 +34,14 @@ write error) and one line: ``recorder: disk full at t = 3.710 s, bag kept up to 
 1.240 s (N messages; FILE: No space left on device)``. Its report, if it can still be
 written, holds the same under ``bag_failure``.
 
+The run owns its graph (uuv_msgs_py.runguard). Every topic recorded (/parameter_events aside:
+every node publishes it) must have exactly one publisher: each subscription reports every
+publisher matched, and the spin loop looks at the graph's publisher counts once per wall
+second. A second publisher ends the recording: the bag is closed with ``custom_data.suspect``
+(the line naming the topic and the foreign endpoint) beside ``custom_data.run_id``, the
+recorder says so on stdout (a ``foreign_publisher`` status line) and exits 6
+(FOREIGN_PUBLISHER).
+
 Parameters (all read once at start, so read-only; ``ros2 param describe
 /recorder NAME`` shows their descriptions and ranges): ``bag`` (folder to
 create), ``vehicles`` (>= 1), ``report`` (JSON file, '' = none),
@@ -56,6 +64,7 @@ from uuv_msgs_py import names, qos
 from uuv_msgs_py.cdr import stamp_from_cdr
 from uuv_msgs_py.lifecycle import (declare_parameters, emit, ExitCode, NodeFailure, Param,
                                    run_node, say, write_failure)
+from uuv_msgs_py.runguard import run_id, StreamGuard
 
 from .bag_io import BagError, BagWriteError, BagWriter, qos_profile
 
@@ -114,6 +123,9 @@ class RecorderNode(Node):
         if not bag:
             raise ValueError('parameter bag: empty; allowed a folder path that does not exist yet')
         self.report_path = v['report']
+        self.run_id = run_id()
+        self.guard = StreamGuard(self)  # the backstop: one publisher per recorded topic
+        self.foreign_raised = False
         self.failure: BagWriteError | None = None
         self.failure_raised = False  # its NodeFailure has ended the run
         try:
@@ -126,6 +138,8 @@ class RecorderNode(Node):
         except BagWriteError as err:
             self._failed(err)
             raise self.failure_exit() from None
+        if self.run_id:
+            self.writer.custom_data['run_id'] = self.run_id
         self.counts: dict[str, int] = {}
         self.closed = False
         # The latched topics first; the streams only once all three are in the bag. The plant
@@ -149,6 +163,7 @@ class RecorderNode(Node):
             lambda data, c=channel, t=topic, m=typename: self._write(c, t, m, data),
             profile,
             raw=True,
+            event_callbacks=self.guard.callbacks(topic),
         )
 
     def subscribe_streams(self) -> bool:
@@ -195,6 +210,18 @@ class RecorderNode(Node):
         except OSError:  # no launcher to tell (a closed pipe): the exit status and line remain
             pass
 
+    def check_graph(self) -> None:
+        """End the recording (exit 6) if a recorded topic has a second publisher (runguard)."""
+        v = self.guard.check()
+        if v is None or self.foreign_raised:
+            return
+        self.foreign_raised = True
+        self.writer.custom_data['suspect'] = v.line()
+        t = self.writer.latest_ns
+        emit('foreign_publisher', by='/recorder', t_s=None if t is None else round(t * 1e-9, 6),
+             **v.to_dict())
+        raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, v.line())
+
     def failure_exit(self) -> NodeFailure:
         """Return the NodeFailure that ends the recorder after a write error (exit 5 or 1)."""
         self.failure_raised = True
@@ -202,6 +229,9 @@ class RecorderNode(Node):
         return NodeFailure(code, self.failure.line())
 
     def close(self) -> None:
+        foreign = self.guard.violation
+        if foreign is not None:  # matched after the last check: the bag is suspect all the same
+            self.writer.custom_data['suspect'] = foreign.line()
         if not self.closed:
             self.closed = True
             try:
@@ -210,7 +240,8 @@ class RecorderNode(Node):
                 self._failed(err)
         report_error = None
         if self.report_path:
-            rep = {'node': '/recorder', 'written': self.counts}
+            rep = {'node': '/recorder', 'run_id': self.run_id, 'written': self.counts,
+                   'foreign': None if foreign is None else foreign.to_dict()}
             if self.failure is not None:
                 f = self.failure
                 rep['bag_failure'] = {
@@ -228,6 +259,9 @@ class RecorderNode(Node):
             raise self.failure_exit()
         if report_error is not None:
             raise report_error
+        if foreign is not None and not self.foreign_raised:
+            self.foreign_raised = True
+            raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, foreign.line())
 
 
 def _spin(nodes, ex) -> None:
@@ -236,6 +270,7 @@ def _spin(nodes, ex) -> None:
         ex.spin_once(timeout_sec=0.05)
         if node.failure is not None:  # the bag ended on a write error: so does the recorder
             raise node.failure_exit()
+        node.check_graph()  # cheap: a second publisher matched, or the counts once a second
         if node.subscribe_streams():
             # New subscriptions: hand the node to the executor again so it sees them.
             ex.remove_node(node)

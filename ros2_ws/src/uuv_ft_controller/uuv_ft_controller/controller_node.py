@@ -16,12 +16,21 @@ On ``sync`` it announces that it is ready (both modes), acknowledges each sample
 and in real time with ``acknowledge_samples``, so that the plant times its response) and
 sends a liveness heartbeat (real time). At exit it writes a JSON report
 (published counts, samples, events, inter-event times, final error).
+Every stream it subscribes must have exactly one publisher (uuv_msgs_py.runguard): a second
+one ends it with status 6 (FOREIGN_PUBLISHER) and one line naming it, checked from the spin
+loop's wall-clock hook, never per sample.
+
+Test-only fault hook: ``UUV_TEST_FAULTS`` (:func:`injected_faults`) makes the controller
+publish a corrupt wrench, or take a sample's odometry as corrupt, at given samples, so that the
+tests exercise the corrupt-message paths of the plant, the controller and the analysis without
+a second publisher (which the backstop forbids). Never set it for a real run.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 import sys
 
@@ -34,7 +43,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import TimeReference
 from uuv_msgs_py import cdr, messages, names, qos
-from uuv_msgs_py.lifecycle import declare_parameters, Param, run_node, spin_until_shutdown
+from uuv_msgs_py.lifecycle import (declare_parameters, emit, ExitCode, NodeFailure, Param,
+                                   run_node, spin_until_shutdown)
+from uuv_msgs_py.runguard import run_id, StreamGuard
 from uuv_msgs_py.vehicle import VehicleParams
 
 from .consensus import BroadcastTrigger, ConsensusTracking
@@ -78,6 +89,37 @@ COMPOSED_PARAMETERS = (
 """The parameters of a process of composed controllers (``--composed``)."""
 
 
+TEST_FAULTS_ENV = 'UUV_TEST_FAULTS'
+"""Test only: faults to inject (:func:`injected_faults`); unset in every real run."""
+TEST_FAULT_KINDS = ('wrench_nan', 'wrench_huge', 'odom_inf')
+
+
+def injected_faults(vehicle: int, dt_ns: int) -> dict[int, str]:
+    """
+    Return the faults of ``UUV_TEST_FAULTS`` for this vehicle: sample stamp (ns) -> kind.
+
+    Test only. The value is ``uuv_<i>:<kind>@<t_s>`` items joined by commas; at the sample of
+    time t_s the controller of uuv_i publishes, before its own step, a wrench with force.x NaN
+    (``wrench_nan``) or force.y 1e9 N (``wrench_huge``), or takes that sample's odometry as if
+    its x were inf (``odom_inf``). A malformed value is a ValueError (one line, exit 2).
+    """
+    text = os.environ.get(TEST_FAULTS_ENV, '').strip()
+    out: dict[int, str] = {}
+    for item in filter(None, (x.strip() for x in text.split(','))):
+        who, _, rest = item.partition(':')
+        kind, _, at = rest.partition('@')
+        try:
+            i, t = names.vehicle_index(who), float(at)
+        except ValueError:
+            i, t = 0, math.nan
+        if i < 1 or kind not in TEST_FAULT_KINDS or not 0 <= t < 1e9:
+            raise ValueError(f'{TEST_FAULTS_ENV}: {item!r}: allowed uuv_<i>:<kind>@<t_s>, kind '
+                             f'one of {", ".join(TEST_FAULT_KINDS)}')
+        if i == vehicle:
+            out[int(round(t * 1e9 / dt_ns)) * dt_ns] = kind
+    return out
+
+
 def finite_within(x, bound: float) -> bool:
     """Return True if every entry (a sequence of floats) is finite and |x| < bound."""
     return all(abs(v) < bound for v in x)  # NaN compares False, inf is not < bound
@@ -115,6 +157,11 @@ class ControllerNode(Node):
         self.ctrl = vehicle_step(sl.gains, nominal, sl.saturate,
                                  sample_period_s=sl.sample_period_s)
         self.dt_ns = int(round(sl.sample_period_s * 1e9))
+        self.run_id = run_id()
+        self.faults = injected_faults(self.i, self.dt_ns)  # test only: empty in a real run
+        # The backstop: each subscription reports every publisher matched (runguard).
+        self.guard = StreamGuard(self)
+        self.foreign_raised = False
         # Per-sample values are lists of 3 floats (the fused step's inputs).
         self._odom: dict[int, tuple[list, list] | None] = {}
         self._accel: dict[int, list | None] = {}
@@ -141,12 +188,13 @@ class ControllerNode(Node):
         self.sync_pub = self.create_publisher(TimeReference, names.SYNC, qos.CONTROL)
         # Real time: only the newest sample waits (a late controller skips, qos.LATEST).
         sensor = qos.SENSOR if self.lockstep else qos.LATEST
-        self.create_subscription(Odometry, names.ODOM, self._on_odom, sensor, raw=True)
+        self.create_subscription(Odometry, names.ODOM, self._on_odom, sensor, raw=True,
+                                 event_callbacks=self.guard.callbacks(names.ODOM))
         # The odometry-only observer needs no acceleration: no subscription at all then.
         self.uses_accel = sl.gains.observer is not ObserverKind.ODOMETRY
         if self.uses_accel:
             self.create_subscription(AccelStamped, names.ACCEL, self._on_accel, sensor,
-                                     raw=True)
+                                     raw=True, event_callbacks=self.guard.callbacks(names.ACCEL))
         # Only a pinned vehicle knows the reference (its slice holds the path's geometry).
         reference = PathReference(sl.reference) if sl.pinned else None
         if self.consensus:
@@ -159,9 +207,10 @@ class ControllerNode(Node):
             self.published[names.BROADCAST] = 0
             self.published[names.BROADCAST_TRIGGER] = 0
             self.create_subscription(Odometry, names.INBOX, self._on_inbox, qos.CONTROL,
-                                     raw=True)
+                                     raw=True, event_callbacks=self.guard.callbacks(names.INBOX))
         self.create_subscription(WrenchStamped, names.WRENCH_APPLIED, self._on_applied,
-                                 qos.CONTROL, raw=True)
+                                 qos.CONTROL, raw=True,
+                                 event_callbacks=self.guard.callbacks(names.WRENCH_APPLIED))
         self.source: ReferenceTracking | ConsensusTracking
         self._errors1 = None  # the float form of the error source, where it has one
         if not self.consensus:
@@ -223,6 +272,8 @@ class ControllerNode(Node):
         """Take serialized Odometry of this vehicle; a non-finite or absurd one is rejected."""
         stamp, eta_a, nu_a = cdr.odometry_from_cdr(data)
         eta, nu = eta_a.tolist(), nu_a.tolist()
+        if self.faults and stamp in self.faults:  # test only (UUV_TEST_FAULTS)
+            eta = self._inject(stamp, eta)
         if not (
             finite_within(eta[:2], ABSURD_POSITION_M)
             and finite_within(eta[2:], 1e3)
@@ -244,6 +295,35 @@ class ControllerNode(Node):
         else:
             self._accel[stamp] = a_b
         self._try_sample(stamp)
+
+    def _inject(self, stamp: int, eta: list) -> list:
+        """Test only: the fault of this sample (UUV_TEST_FAULTS); returns the odometry's eta."""
+        kind = self.faults.pop(stamp)
+        if kind == 'odom_inf':
+            return [math.inf, *eta[1:]]
+        tau = [math.nan, 0.0, 0.0] if kind == 'wrench_nan' else [0.0, 1e9, 0.0]
+        self.wrench_pub.publish(cdr.wrench_cdr(self._wrench_prefix, stamp * 1e-9, tau))
+        self.published[names.WRENCH] += 1
+        self.get_logger().warning(f'test fault {kind} at t={stamp * 1e-9:.3f} s '
+                                  f'({TEST_FAULTS_ENV})')
+        return eta
+
+    def check_graph(self) -> None:
+        """
+        Raise NodeFailure(FOREIGN_PUBLISHER) if a subscribed stream has a second publisher.
+
+        From the spin loop's hook (every 0.1 s wall): the matches are known at once, the
+        graph's publisher counts are looked at once per wall second (runguard.StreamGuard).
+        """
+        v = self.guard.check()
+        if v is None or self.foreign_raised:
+            return
+        self.foreign_raised = True
+        node = f'/{names.vehicle_name(self.i)}/controller'
+        t = round((self.samples - 1) * self.dt_ns * 1e-9, 6) if self.samples else None
+        emit('foreign_publisher', by=node, t_s=t, **v.to_dict())
+        self.get_logger().error(v.line())
+        raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, v.line())
 
     def _reject(self, what: str, stamp: int, values: str) -> None:
         self.rejected += 1
@@ -352,6 +432,7 @@ class ControllerNode(Node):
         e = self.last_eta_e
         rep = {
             'node': f'/{names.vehicle_name(self.i)}/controller',
+            'run_id': self.run_id,
             'vehicle': names.vehicle_name(self.i),
             'samples': self.samples,
             'events': self.events,
@@ -371,6 +452,7 @@ class ControllerNode(Node):
             # What this node listens to (a test checks that nothing leaks past the channel).
             'subscribed': sorted(sub.topic_name for sub in self.subscriptions
                                  if sub.topic_name != '/parameter_events'),
+            'foreign': None if self.guard.violation is None else self.guard.violation.to_dict(),
         }
         if self.consensus:
             rep['broadcasts'] = self.bcast.seq
@@ -385,12 +467,25 @@ class ControllerNode(Node):
 def _spin(nodes: list[ControllerNode], ex) -> None:
     # The hand-shake runs on the wall clock (before /clock exists), from the spin loop, not a
     # timer.
-    spin_until_shutdown(nodes, 0.1, lambda: [node.announce() for node in nodes], executor=ex)
+    # The backstop's check rides on the same hook (runguard: at most once per wall second).
+    def hook() -> None:
+        for node in nodes:
+            node.announce()
+            node.check_graph()
+
+    spin_until_shutdown(nodes, 0.1, hook, executor=ex)
+
+
+def _finish(node: ControllerNode, _code) -> None:
+    """Write the report; a second publisher matched after the last hook still ends it (6)."""
+    node.report()
+    if node.guard.violation is not None and not node.foreign_raised:
+        node.foreign_raised = True
+        raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, node.guard.violation.line())
 
 
 def _run(make, args) -> int:
-    return run_node(make, 'controller', (ScenarioError, ValueError),
-                    lambda node, _code: node.report(), args, run=_spin)
+    return run_node(make, 'controller', (ScenarioError, ValueError), _finish, args, run=_spin)
 
 
 def main(args=None) -> int:

@@ -9,7 +9,8 @@ Reference node: broadcasts the S-path, the formation offsets and the mission con
 * ``/reference/formation`` (geometry_msgs/PoseArray): poses[i-1] = offset of uuv_i
   in the world frame (x, y, yaw).
 * ``/mission/config`` (std_msgs/String): the resolved scenario as JSON (gains
-  included), so a bag is self-describing.
+  included, and the ``run`` the launcher wrote into it: run identifier, git commit, package
+  versions), so a bag is self-describing.
 """
 
 from __future__ import annotations
@@ -56,7 +57,8 @@ class ReferenceNode(Node):
     def report(self) -> None:
         if self.report_path:
             Path(self.report_path).write_text(
-                json.dumps({'node': '/reference', 'published': self.published})
+                json.dumps({'node': '/reference', 'run_id': None if self.scenario.run is None
+                            else self.scenario.run.id, 'published': self.published})
             )
 
 

@@ -65,8 +65,8 @@ def test_a_fast_dds_gid_names_host_and_pid():
 
 def test_fleet_node_names():
     assert all(runguard.fleet_node(n) for n in ('/plant', '/recorder', '/uuv_12/controller'))
-    assert not any(runguard.fleet_node(n) for n in ('/injector', '/uuv_x/controller',
-                                                      '/viewer', '/uuv_1/other'))
+    others = ('/injector', '/uuv_x/controller', '/viewer', '/uuv_1/other')
+    assert not any(runguard.fleet_node(n) for n in others)
 
 
 def test_the_line_names_the_suspects_not_this_runs_publishers():
@@ -84,7 +84,7 @@ def test_the_line_names_the_suspects_not_this_runs_publishers():
 
 @pytest.fixture
 def graph(worker_domain, monkeypatch):
-    """An rclpy context of its own on a free domain (this process's participant)."""
+    """Yield an rclpy context of its own on a free domain (this process's participant)."""
     import rclpy
 
     monkeypatch.setenv('ROS_DOMAIN_ID', str(worker_domain))

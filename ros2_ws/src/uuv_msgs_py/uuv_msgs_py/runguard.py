@@ -165,7 +165,7 @@ def local_process(pid16: int) -> tuple[int, str] | None:
         raw = Path(f'/proc/{found[0]}/cmdline').read_bytes()
     except OSError:
         raw = b''
-    command = ' '.join(raw.decode('utf-8', 'replace').split('\0')).strip()
+    command = ' '.join(raw.decode('utf-8', 'replace').replace('\0', ' ').split())  # one line
     return found[0], command if len(command) <= 80 else command[:77] + '...'
 
 

@@ -36,7 +36,8 @@ class ChannelNode(Node):
     """The channel of a mission with ``communication`` (module docstring)."""
 
     def __init__(self, comm: CommSpec, sample_period_s: float,
-                 positions: Callable[[], np.ndarray]) -> None:
+                 positions: Callable[[], np.ndarray], guard=None) -> None:
+        """``guard``: the plant's StreamGuard (runguard), which watches the broadcasts too."""
         super().__init__('channel', parameter_overrides=[Parameter('use_sim_time', value=False)])
         self.comm = comm
         self.n = comm.n_vehicles
@@ -50,9 +51,11 @@ class ChannelNode(Node):
         self.inbox_sent = [0] * self.n  # inbox messages published to each vehicle
         self.inbox_pubs = []
         for i in range(1, self.n + 1):
-            self.create_subscription(Odometry, names.vehicle_topic(i, names.BROADCAST),
+            topic = names.vehicle_topic(i, names.BROADCAST)
+            self.create_subscription(Odometry, topic,
                                      lambda m, j=i: self._on_broadcast(j, m), qos.CONTROL,
-                                     raw=True)
+                                     raw=True, event_callbacks=None if guard is None
+                                     else guard.callbacks(topic))
             self.inbox_pubs.append(self.create_publisher(
                 Odometry, names.vehicle_topic(i, names.INBOX), qos.CONTROL))
         self.log_pub = self.create_publisher(DiagnosticArray, names.CHANNEL_LOG, qos.CONTROL)

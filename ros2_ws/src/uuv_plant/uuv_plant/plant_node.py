@@ -22,6 +22,16 @@ Both modes start with the same readiness hand-shake: the first sample is
 published only when every controller has said ``ready`` on ``sync`` and every
 subscriber (controllers, recorder) is matched. Every failure exit logs a
 one-line cause as its last log line, which the launcher quotes.
+
+The run owns its graph (uuv_msgs_py.runguard). The plant checks, from the hand-shake on
+and once per wall second while the mission runs (from its loops, never per sample), that
+every topic of the fleet (the streams, /uuv_i/sync, /clock, the latched topics) has at most
+one publisher and that no node of the fleet's names belongs to another run; its own
+subscriptions report each matched publisher at once. A violation ends the plant with
+status 6 (FOREIGN_PUBLISHER) and one line naming the topic and the foreign endpoint. It
+watches at least ``runguard.GRAPH_WATCH_S`` from its start before it ends with status 0
+(the discovery latency of a participant that was already there; a short mission waits for
+the rest at its end, the start-up is not delayed).
 """
 
 from __future__ import annotations
@@ -51,6 +61,8 @@ from uuv_msgs_py.lifecycle import (
     status_word,
 )
 from uuv_msgs_py.mission import load_mission, Mission, MissionError
+from uuv_msgs_py.runguard import (CHECK_EVERY_S, foreign_participants, GRAPH_WATCH_S, run_id,
+                                  StreamGuard, Violation)
 from uuv_msgs_py.vehicle import VehicleParams
 
 from .channel_node import ChannelNode
@@ -96,6 +108,12 @@ PARAMETERS = (
 class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__('plant', parameter_overrides=[Parameter('use_sim_time', value=False)])
+        self.created = time.monotonic()
+        self.run_id = run_id()
+        # The backstop: every subscription reports each publisher matched (runguard).
+        self.guard = StreamGuard(self)
+        self.next_graph = 0.0  # wall clock of the next graph check
+        self.foreign: Violation | None = None
         v = declare_parameters(self, PARAMETERS)
         self.scenario = load_mission(v['scenario']) if v['scenario'] else Mission()
         self.lockstep = bool(v['lockstep'])
@@ -176,13 +194,19 @@ class PlantNode(Node):
                                         (TimeReference, names.SYNC, self._on_sync)):
                 self.create_subscription(typ, f'{ns}/{topic}',
                                          lambda m, j=i - 1, h=handler: h(j, m), qos.CONTROL,
-                                         raw=True)
+                                         raw=True,
+                                         event_callbacks=self.guard.callbacks(f'{ns}/{topic}'))
         self.stream_keys = [k for k in self.published
                             if k.endswith('/' + names.ODOM) or k.endswith('/' + names.ACCEL)]
         # Consensus: the acoustic channel, a node of its own in this process (channel_node.py).
         self.channel: ChannelNode | None = None
         if sc.communication is not None:
-            self.channel = ChannelNode(sc.communication, self.dt, lambda: self.plant.eta)
+            self.channel = ChannelNode(sc.communication, self.dt, lambda: self.plant.eta,
+                                       self.guard)
+        # Every topic of the fleet: at most one publisher each (checked once per wall second).
+        self.fleet_topics = [t for t, _ in names.recorded_topics(
+            self.n, sc.communication is not None)] + [
+            names.vehicle_topic(i, names.SYNC) for i in range(1, self.n + 1)] + ['/clock']
         self.bcast_claim = [0] * self.n  # lockstep: the broadcast seq each controller claimed
         self.inbox_ack = [0] * self.n  # lockstep: inbox messages each controller has taken
         self.k = 0
@@ -281,9 +305,42 @@ class PlantNode(Node):
             for j, p in enumerate(self.accel_pubs)) and (
             self.channel is None or self.channel.subscribers_matched(self.record))
 
+    def check_graph(self, force: bool = False, final: bool = False) -> None:
+        """
+        Check the graph (once per wall second unless ``force``); a violation ends the plant.
+
+        A publisher matched by a subscription of the plant is known at once; the rest (every
+        fleet topic's publisher count, the fleet's node names in another run's enclave) is
+        looked at once per :data:`CHECK_EVERY_S`. A violation is raised once its publishers
+        are named (runguard.NAME_WAIT_S), or at once if ``final`` (before the first sample,
+        at the end). Raises NodeFailure(FOREIGN_PUBLISHER).
+        """
+        now = time.monotonic()
+        if self.guard.violation is None and (force or now >= self.next_graph):
+            self.next_graph = now + CHECK_EVERY_S
+            self.guard.found(foreign_participants(self.guard)
+                             or self.guard.sweep(self.fleet_topics))
+        v = self.guard.check(now, force=force)
+        if v is None and final:
+            v = self.guard.violation
+        if v is None:
+            return
+        self.foreign = v
+        emit('foreign_publisher', by='/plant', t_s=round(self.k * self.dt, 6), **v.to_dict())
+        self.get_logger().error(v.line())
+        raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, v.line())
+
+    def watch_graph(self, ex: Executor) -> None:
+        """Keep checking until the plant has watched for GRAPH_WATCH_S since its start."""
+        while time.monotonic() < self.created + GRAPH_WATCH_S:
+            ex.spin_once(timeout_sec=0.05)
+            self.check_graph()
+        self.check_graph(force=True, final=True)
+
     def report(self, status: str) -> dict:
         rep = {
             'node': '/plant',
+            'run_id': self.run_id,
             'status': status,
             'samples': self.k + (1 if status == 'completed' else 0),
             'sim_time_s': self.k * self.dt,
@@ -312,6 +369,8 @@ class PlantNode(Node):
                 for j, lk in enumerate(self.links)
             ],
             'final_eta': self.plant.eta.tolist(),
+            'graph_watched_s': time.monotonic() - self.created,
+            'foreign': None if self.foreign is None else self.foreign.to_dict(),
         }
         if self.channel is not None:
             rep['channel'] = self.channel.report()
@@ -338,6 +397,7 @@ def wait_ready(node: PlantNode, ex: Executor) -> bool:
     deadline = time.monotonic() + node.ready_timeout_s
     while not (all(node.ready) and node.subscribers_matched()):
         ex.spin_once(timeout_sec=0.05)
+        node.check_graph()
         if time.monotonic() > deadline:
             missing = [names.vehicle_name(j + 1) for j in range(node.n) if not node.ready[j]]
             node.failure = (
@@ -347,6 +407,9 @@ def wait_ready(node: PlantNode, ex: Executor) -> bool:
             )
             node.get_logger().error(node.failure)
             return False
+    # Every node of this run is matched: look once more at the whole graph before the first
+    # sample (what discovery has found by now; the watch goes on, runguard.GRAPH_WATCH_S).
+    node.check_graph(force=True, final=True)
     emit('ready')
     node.subscribers_at_start = {
         names.vehicle_topic(j + 1, leaf): pubs[j].get_subscription_count()
@@ -366,9 +429,10 @@ def _declare_dead(node: PlantNode, j: int, how: str) -> None:
     )
 
 
-def _end_mission(node: PlantNode, wall0: float) -> ExitCode:
+def _end_mission(node: PlantNode, wall0: float, ex: Executor) -> ExitCode:
     if node.progress_k != node.k:
         _progress(node, wall0)
+    node.watch_graph(ex)  # no foreign publisher at the end either, after a long enough watch
     if node.dead:
         names_dead = ', '.join(f'/{names.vehicle_name(j + 1)}/controller' for j in node.dead)
         node.get_logger().error(f'mission ended with dead controller(s): {names_dead}')
@@ -437,6 +501,8 @@ def run_lockstep(node: PlantNode, ex: Executor) -> ExitCode:
     next_progress = 0.0
     while True:
         node.publish_sample()
+        if node.wall_last >= node.next_graph or node.guard.violation is not None:
+            node.check_graph()
         _wait_lockstep(node, ex, _owes_sample)
         if node.k * node.dt >= next_progress:
             _progress(node, wall0)
@@ -450,7 +516,7 @@ def run_lockstep(node: PlantNode, ex: Executor) -> ExitCode:
         node.plant.advance(node.dt)
         node.k += 1
         _check_state(node)
-    return _end_mission(node, wall0)
+    return _end_mission(node, wall0, ex)
 
 
 def run_real_time(node: PlantNode, ex: Executor) -> ExitCode:
@@ -466,6 +532,8 @@ def run_real_time(node: PlantNode, ex: Executor) -> ExitCode:
         node.lag_windows.add(node.k * node.dt, lag)
         node.late_samples += lag > period
         node.publish_sample()
+        if node.wall_last >= node.next_graph or node.guard.violation is not None:
+            node.check_graph()
         if node.k * node.dt >= next_progress:
             _progress(node, wall0)
             next_progress += node.progress_every_s
@@ -492,7 +560,7 @@ def run_real_time(node: PlantNode, ex: Executor) -> ExitCode:
     end = time.monotonic() + 0.2
     while time.monotonic() < end:
         ex.spin_once(timeout_sec=0.05)
-    return _end_mission(node, wall0)
+    return _end_mission(node, wall0, ex)
 
 
 def _finish(node: PlantNode, code: ExitCode) -> None:
