@@ -24,10 +24,14 @@ Test-only fault hook: ``UUV_TEST_FAULTS`` (:func:`injected_faults`) makes the co
 publish a corrupt wrench, or take a sample's odometry as corrupt, at given samples, so that the
 tests exercise the corrupt-message paths of the plant, the controller and the analysis without
 a second publisher (which the backstop forbids). Never set it for a real run.
+Its gains are ROS parameters ``gains.<field>`` (gain_params.py, the slice's values unless given
+with ``-p``); ``gains.L`` and ``gains.trigger`` can be set while the fleet runs (validated) and
+take effect at the next sample the node handles.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -38,6 +42,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -50,6 +55,7 @@ from uuv_msgs_py.vehicle import VehicleParams
 
 from .consensus import BroadcastTrigger, ConsensusTracking
 from .error_source import ReferenceTracking
+from .gain_params import check_change, coerce_numbers, declare_gains
 from .gains import ObserverKind
 from .reference import PathReference
 from .scalar import vehicle_step
@@ -149,6 +155,11 @@ class ControllerNode(Node):
         else:
             sc: Scenario = load_scenario(v['scenario']) if v['scenario'] else Scenario()
             sl = slice_for(sc, idx if idx > 0 else names.vehicle_index(self.get_namespace()))
+        # The gains as ROS parameters gains.<field> (gain_params.py): the slice's unless given
+        # on the command line (validated: a bad one is one line, exit 2).
+        gains = declare_gains(self, sl.gains)
+        if gains != sl.gains:
+            sl = dataclasses.replace(sl, gains=gains)
         self.slice = sl
         self.started_with = {'scenario': v['scenario'], 'slice': v['slice']}
         self.i = sl.vehicle
@@ -220,6 +231,29 @@ class ControllerNode(Node):
             self.source = ConsensusTracking(sl.offset, sl.neighbours, sl.pinning_gain,
                                             reference, sl.formation_frame,
                                             sl.broadcast.predictor)
+        # gains.L and gains.trigger can change while running: validated here, applied after
+        # rclpy has stored them (between two samples: from the next one on). Registered last,
+        # so that the declarations above do not run them.
+        self._retuned = None
+        self.add_pre_set_parameters_callback(coerce_numbers)
+        self.add_on_set_parameters_callback(self._check_gains)
+        self.add_post_set_parameters_callback(self._apply_gains)
+
+    def _check_gains(self, params: list[Parameter]) -> SetParametersResult:
+        """Refuse a change of gains.L or gains.trigger that the gains do not allow (why)."""
+        gains, why = check_change(self.slice.gains, params)
+        self._retuned = gains
+        return SetParametersResult(successful=gains is not None, reason=why)
+
+    def _apply_gains(self, params: list[Parameter]) -> None:
+        """Switch the trigger rule to the accepted gains from the next sample on."""
+        gains, self._retuned = self._retuned, None
+        if gains is None or gains == self.slice.gains:
+            return
+        self.ctrl.retune(gains)
+        self.slice = dataclasses.replace(self.slice, gains=gains)  # threshold_L of the events
+        said = ', '.join(f'{p.name} = {p.value}' for p in params if p.name.startswith('gains.'))
+        self.get_logger().info(f'{said}: from the next sample on ({self.samples} handled)')
 
     def _on_inbox(self, data: bytes) -> None:
         """Take a neighbour's broadcast as the channel delivered it (sender in child_frame_id)."""
