@@ -4,7 +4,9 @@ Recorder node: writes the fleet's topics to a rosbag2 folder (MCAP storage).
 Subscriptions are raw (serialized CDR), written as received: no
 deserialization on the hot path. Each message is stamped with its own
 ``header.stamp`` (simulated time; read straight from the CDR bytes, where
-every stamped type starts with it); ``/mission/config`` (no header) gets 0.
+every stamped type starts with it); ``/mission/config`` (no header) gets 0, and
+``/parameter_events`` (stamped with a node's wall clock) the newest bag time written before it
+(:data:`PARAMETER_EVENTS`).
 At exit the bag is closed (MCAP summary, then metadata.yaml) and a JSON report
 lists the messages written per topic.
 
@@ -59,7 +61,7 @@ import time
 import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
+from rclpy.qos import qos_profile_parameter_events, QoSProfile
 from uuv_msgs_py import names, qos
 from uuv_msgs_py.cdr import stamp_from_cdr
 from uuv_msgs_py.lifecycle import (declare_parameters, emit, ExitCode, NodeFailure, Param,
@@ -70,6 +72,12 @@ from .bag_io import BagError, BagWriteError, BagWriter, qos_profile
 
 _INT64_MAX = 2**63 - 1
 """Largest ROS 2 integer parameter (int64): no upper limit on the fleet size."""
+PARAMETER_EVENTS = ('/parameter_events', 'rcl_interfaces/msg/ParameterEvent')
+"""Every node's parameter changes (rclpy publishes them), e.g. a gain set while running.
+
+Their stamp is the publishing node's wall clock (no node uses sim time), so the recorder
+stamps each with the newest bag time it has written (simulated: the last sample it had
+recorded when the event arrived); :func:`uuv_bringup.analysis.analyze_bag` reads them."""
 
 
 def _ros_type(name: str):
@@ -155,15 +163,22 @@ class RecorderNode(Node):
                 self._subscribe(topic, typename, channel, profile)
             else:
                 self.pending.append((topic, typename, channel))
+        topic, typename = PARAMETER_EVENTS
+        self._events_channel = self.writer.add_connection(
+            topic, typename, offered_qos(qos_profile_parameter_events))
+        self.counts[topic] = 0
+        self.pending.append(PARAMETER_EVENTS + (self._events_channel,))
 
     def _subscribe(self, topic: str, typename: str, channel: int, profile) -> None:
+        if topic == PARAMETER_EVENTS[0]:
+            profile = qos_profile_parameter_events
         self.create_subscription(
             _ros_type(typename),
             topic,
             lambda data, c=channel, t=topic, m=typename: self._write(c, t, m, data),
             profile,
             raw=True,
-            event_callbacks=self.guard.callbacks(topic),
+            event_callbacks=None if topic == PARAMETER_EVENTS[0] else self.guard.callbacks(topic),
         )
 
     def subscribe_streams(self) -> bool:
@@ -178,8 +193,12 @@ class RecorderNode(Node):
     def _write(self, channel: int, topic: str, msgtype: str, data: bytes) -> None:
         if self.closed or self.failure is not None:
             return
+        if channel == self._events_channel:  # its own stamp is wall time (PARAMETER_EVENTS)
+            t_ns = self.writer.latest_ns or 0
+        else:
+            t_ns = stamp_from_cdr(data, msgtype)
         try:
-            self.writer.write(channel, stamp_from_cdr(data, msgtype), data)
+            self.writer.write(channel, t_ns, data)
         except BagWriteError as err:
             self._failed(err)
             return
