@@ -25,6 +25,7 @@ setup(
             'recorder = uuv_bringup.recorder_node:main',
             'run_fleet = uuv_bringup.launcher:main',
             'echo_topic = uuv_bringup.echo_topic:main',
+            'set_param = uuv_bringup.set_param:main',
         ],
     },
 )
