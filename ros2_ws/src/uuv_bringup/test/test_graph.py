@@ -10,6 +10,7 @@ from collections import Counter
 from dataclasses import replace
 import json
 from pathlib import Path
+import re
 
 from conftest import domain_for, env_with_domain, REPO, run, run_fleet_cmd
 import numpy as np
@@ -66,6 +67,28 @@ def test_bag_topics_types_and_counts(short_run):
         assert types[f'/uuv_{i}/wrench_applied'] == 'geometry_msgs/msg/WrenchStamped'
         # Lossless, no delay: the applied wrench changes at most at every event.
         assert 1 <= counts[f'/uuv_{i}/wrench_applied'] <= counts[f'/uuv_{i}/wrench']
+
+
+def test_the_run_identifier_is_in_the_config_the_bag_the_reports_and_the_summary(short_run):
+    """The launcher's run identifier, git commit and package versions (issue 14)."""
+    from uuv_bringup.bag_io import custom_data
+    from uuv_msgs_py.cdr import string_from_cdr
+
+    proc, out = short_run
+    run = json.loads((out / 'scenario.json').read_text())['run']
+    rid = run['id']
+    assert re.fullmatch(r'\d{8}-\d{6}-[0-9a-f]{12}', rid), rid
+    assert re.fullmatch(r'[0-9a-f]{40}(-dirty)?|unknown', run['git_commit'])
+    assert {'uuv_msgs_py', 'uuv_ft_controller', 'uuv_plant', 'uuv_bringup',
+            'numpy'} <= set(run['packages'])
+    with AnyReader([out]) as reader:
+        conn = [c for c in reader.connections if c.topic == '/mission/config']
+        (_, _, raw), = list(reader.messages(connections=conn))
+    assert json.loads(string_from_cdr(bytes(raw)))['run'] == run  # in the bag itself
+    assert custom_data(out) == {'run_id': rid}  # metadata.yaml, and no suspect mark
+    for rep in (out / 'reports').glob('*.json'):
+        assert json.loads(rep.read_text())['run_id'] == rid, rep.name
+    assert f'run {rid}' in proc.stdout.splitlines()[0] and f'run: {rid}' in proc.stdout
 
 
 def test_every_applied_wrench_echo_reached_its_controller(short_run):

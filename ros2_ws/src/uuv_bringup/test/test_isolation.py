@@ -95,6 +95,48 @@ def test_a_foreign_publisher_aborts_the_run_with_one_line_and_a_suspect_bag(tmp_
     assert read_bag(out).data[names.vehicle_topic(1, names.ODOM)]  # readable up to the abort
 
 
+IMPOSTOR = r"""
+import os, time
+import rclpy
+rclpy.init()
+node = rclpy.create_node("plant")  # a second /plant: no fleet topic, another enclave ('/')
+print("pid", os.getpid(), flush=True)
+end = time.monotonic() + 120
+while time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.1)
+"""
+
+
+def test_a_second_plant_of_another_run_is_a_foreign_participant(tmp_path, ros_env):
+    """A node named /plant outside this run's enclave, there before the run: exit 6, named."""
+    imp = subprocess.Popen([sys.executable, '-c', IMPOSTOR], env=ros_env, cwd=REPO,
+                           stdout=subprocess.PIPE, text=True)
+    try:
+        assert imp.stdout.readline().startswith('pid')
+        # 60 s simulated: longer than node names take to be discovered (up to 4.5 s).
+        proc = run(run_fleet_cmd('--duration', '60', '--compose', '--out', str(tmp_path / 'b')),
+                   ros_env)
+    finally:
+        imp.kill()
+        imp.wait()
+    assert proc.returncode == 6, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("run_fleet: foreign participant /plant in the fleet's graph: "
+                               '/plant (gid 01.0f.'), lines[0]
+    assert f'pid {imp.pid} ' in lines[0] and 'enclave /' in lines[0]
+    # Seen during the hand-shake (names known in time), the run is refused before its first
+    # sample, the bag (if the recorder got that far) marked; seen later, aborted.
+    if 'refused before its first sample' in lines[0]:  # the recorder may not have got far
+        assert lines[0].endswith(('no bag written (the recorder had not started it)',
+                                  'not marked (no metadata.yaml: the recorder did not close it)',
+                                  'marked suspect (custom_data.suspect in metadata.yaml)'))
+    else:
+        assert 'aborted at t = ' in lines[0]
+    if 'marked suspect' in lines[0]:
+        assert 'foreign participant /plant' in custom_data(tmp_path / 'b')['suspect']
+
+
 def test_a_domain_held_by_a_run_of_this_machine_is_refused_at_once(tmp_path, monkeypatch):
     locks = tmp_path / 'locks'
     monkeypatch.setattr(rosenv, 'LOCK_DIR', locks)

@@ -57,7 +57,6 @@ from uuv_msgs_py.runguard import RUN_ID_ENV
 from uuv_msgs_py.schema import shown
 
 from . import runinfo, viewer_core
-from .bag_io import mark_suspect
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
 from .paths import DEFAULT_SCENARIO, REPO
@@ -589,11 +588,9 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             c.finish_output()
         foreign = foreign or runinfo.foreign_event(children)
         if foreign is not None:  # another run's publisher: one line, the bag marked suspect
-            line = runinfo.foreign_line(*foreign, children, sc.run.id, bag if record else None)
-            if record and not mark_suspect(bag, line.partition(': ')[2]):
-                line = line.replace('marked suspect (custom_data.suspect in metadata.yaml)',
-                                    'suspect (its metadata.yaml could not be marked)')
-            print(line, file=sys.stderr)
+            line = runinfo.foreign_line(*foreign, children, sc.run.id)
+            verdict = runinfo.bag_verdict(bag if record else None, line)
+            print(f'run_fleet: {line}; {verdict}', file=sys.stderr)
             return ExitCode.FOREIGN_PUBLISHER
         for c in children:
             if (

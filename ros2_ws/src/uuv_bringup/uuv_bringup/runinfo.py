@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import datetime as _dt
 from importlib import metadata
+from pathlib import Path
 import secrets
 import subprocess
 from types import MappingProxyType
@@ -25,10 +26,11 @@ from uuv_msgs_py.lifecycle import ExitCode, parse_status
 from uuv_msgs_py.mission import RunInfo
 from uuv_msgs_py.runguard import Publisher
 
+from .bag_io import mark_suspect
 from .paths import REPO
 
 __all__ = ['new_run_id', 'git_commit', 'package_versions', 'run_info', 'foreign_event',
-           'foreign_line', 'PACKAGES', 'comparable_config']
+           'foreign_line', 'bag_verdict', 'PACKAGES', 'comparable_config']
 
 PACKAGES = ('uuv_msgs_py', 'uuv_ft_controller', 'uuv_plant', 'uuv_bringup', 'numpy', 'rclpy',
             'rosbags', 'mcap')
@@ -73,6 +75,17 @@ def run_info() -> RunInfo:
     return RunInfo(new_run_id(), git_commit(), MappingProxyType(package_versions()))
 
 
+def bag_verdict(bag: Path | None, line: str) -> str:
+    """Mark the bag suspect with ``line`` (metadata.yaml) and return what became of it."""
+    if bag is None:
+        return 'no bag (--no-record)'
+    if mark_suspect(bag, line):
+        return f'bag {bag} marked suspect (custom_data.suspect in metadata.yaml)'
+    if list(Path(bag).glob('*.mcap')):
+        return f'bag {bag} suspect, not marked (no metadata.yaml: the recorder did not close it)'
+    return 'no bag written (the recorder had not started it)'
+
+
 def comparable_config(cfg: dict[str, Any]) -> dict[str, Any]:
     """Return a mission config without what differs between two runs of it (``run``)."""
     return {k: v for k, v in cfg.items() if k != 'run'}
@@ -111,8 +124,13 @@ def _suspects(status: dict, kids16: set[int]) -> list[Publisher]:
     return out
 
 
-def foreign_line(child, status: dict, children, run_id: str, bag) -> str:
-    """Return the launcher's one line for a foreign publisher (or participant)."""
+def foreign_line(child, status: dict, children, run_id: str) -> str:
+    """
+    Return what the launcher says of a foreign publisher (or participant), bag aside.
+
+    ``foreign publisher on TOPIC: ENDPOINT; run ID aborted at t = T s (seen by NODE)``, or
+    ``... refused before its first sample ...`` when the plant saw it during the hand-shake.
+    """
     kids16 = {c.proc.pid & 0xFFFF for c in children}
     suspects = _suspects(status, kids16)
     if status.get('publishers') is None:
@@ -126,10 +144,9 @@ def foreign_line(child, status: dict, children, run_id: str, bag) -> str:
         else:
             head = f'foreign publisher on {status["topic"]}: {named}'
     t = status.get('t_s')
-    at = f' at t = {t:.3f} s' if isinstance(t, (int, float)) else ''
-    if bag is None:
-        what = 'no bag (--no-record)'
+    if status.get('started') is False:
+        what = 'refused before its first sample'
     else:
-        what = f'bag {bag} marked suspect (custom_data.suspect in metadata.yaml)'
+        what = 'aborted' + (f' at t = {t:.3f} s' if isinstance(t, (int, float)) else '')
     by = status.get('by') or f'/{child.name}'
-    return f'run_fleet: {head}; run {run_id} aborted{at} (seen by {by}); {what}'
+    return f'{head}; run {run_id} {what} (seen by {by})'

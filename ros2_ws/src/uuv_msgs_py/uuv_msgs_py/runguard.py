@@ -38,13 +38,19 @@ Who is foreign
     command (:func:`local_process`); the launcher, which knows its children's pids, decides
     the undecided ones of this machine.
 
-Discovery latency (measured on loopback, this machine, 2 cores shared, load 3-8; Fast DDS
-2.14, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; scripts/discovery_latency.py): a new
-participant sees the endpoints of one that already runs by the end of its node's creation
-(0.1-0.8 s) in about 7 of 10 trials, otherwise 1.2-2.5 s later; the node names (they travel on
-ros_discovery_info) after 0-4.5 s. The plant therefore keeps watching the graph for
-:data:`GRAPH_WATCH_S` from its start (plant_node.py), overlapped with the hand-shake and the
-mission, not added to the start-up.
+Discovery latency, measured on loopback (``scripts/discovery_latency.py``: 30 probe processes
+against a resident one, 2026-12-15, 2 shared cores, load 1.7-4.7; Fast DDS 2.14,
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST). From the end of a new node's creation (0.09-0.23 s,
+in which rclpy's participant comes up), the resident's publisher is seen after a median of
+0.04 s, 90 % within 1.7 s, all within 2.7 s (a lost first exchange waits for a later
+announcement); its node name (on ros_discovery_info) after a median of 3.4 s, all within
+4.5 s. So a foreign participant that was there before the run is seen by its publishers
+within about 2.7 s of the plant's start: the plant keeps watching the graph at least
+:data:`GRAPH_WATCH_S` from its start before it ends with status 0 (plant_node.py). The watch
+overlaps the hand-shake and the mission; it does not delay the start (about 1 s after the
+launch for 3 vehicles), and only a mission shorter than the watch waits for the rest at its
+end. No data is mixed in the meantime unseen: a publisher's samples are taken only after its
+match, and the match is what the backstop counts.
 """
 
 from __future__ import annotations
@@ -88,8 +94,8 @@ CHECK_EVERY_S = 1.0
 
 GRAPH_WATCH_S = 3.5
 """The plant watches the graph at least this long (wall, from its start) before it ends with
-status 0: longer than the 2.5 s a participant that was already there took at most to show its
-endpoints (module docstring). A mission that runs longer than that adds nothing."""
+status 0: longer than the 2.7 s a participant that was already there took at most to show its
+publishers (module docstring). A mission that runs longer than that adds nothing."""
 
 NAME_WAIT_S = 1.0
 """A second publisher whose node name is not known yet (node names come later than endpoints,
@@ -397,8 +403,12 @@ def foreign_participants(guard: StreamGuard) -> Violation | None:
                     for i in guard.node.get_publishers_info_by_topic('/rosout')
                     if _fqn(i.node_namespace, i.node_name) == fqn]
             pubs = [p for p in pubs if not (p.local and p.pid16 == os.getpid() & 0xFFFF)]
+            others = sorted(encl - {guard.enclave})
             for p in pubs:
-                p.enclaves = sorted(encl)
-                p.ours = None if guard.enclave in encl else False
+                if fqn == guard.node.get_fully_qualified_name():
+                    p.enclaves, p.ours = others, False  # not this process: the other one
+                else:
+                    p.enclaves = sorted(encl)
+                    p.ours = None if guard.enclave in encl else False
             return Violation('', len(pubs), pubs, participant=fqn)
     return None

@@ -326,7 +326,8 @@ class PlantNode(Node):
         if v is None:
             return
         self.foreign = v
-        emit('foreign_publisher', by='/plant', t_s=round(self.k * self.dt, 6), **v.to_dict())
+        emit('foreign_publisher', by='/plant', t_s=round(self.k * self.dt, 6),
+             started=self.wall0 is not None, **v.to_dict())
         self.get_logger().error(v.line())
         raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, v.line())
 

@@ -1,0 +1,13 @@
+#!/usr/bin/env python3
+"""
+Measure DDS discovery on loopback: how long a new participant takes to see a resident one.
+
+A thin wrapper: the code is ``uuv_bringup.discovery_latency``; ``--help`` lists the options.
+"""
+
+import sys
+
+from uuv_bringup.discovery_latency import main
+
+if __name__ == '__main__':
+    sys.exit(main())
