@@ -85,6 +85,7 @@ def test_a_foreign_publisher_aborts_the_run_with_one_line_and_a_suspect_bag(tmp_
     assert line.startswith('run_fleet: foreign publisher on /uuv_1/wrench: '), line
     assert f'pid {inj.pid} ' in line and 'this machine' in line and 'gid 01.0f.' in line
     assert '/injector' in line and 'marked suspect' in line
+    assert line.endswith('stop the other process, or choose another ROS_DOMAIN_ID')
     run_id = json.loads((out / 'scenario.json').read_text())['run']['id']
     assert f'run {run_id} aborted' in line
     meta = custom_data(out)  # the bag is closed (metadata.yaml) and says what happened
@@ -128,9 +129,10 @@ def test_a_second_plant_of_another_run_is_a_foreign_participant(tmp_path, ros_en
     # Seen during the hand-shake (names known in time), the run is refused before its first
     # sample, the bag (if the recorder got that far) marked; seen later, aborted.
     if 'refused before its first sample' in lines[0]:  # the recorder may not have got far
-        assert lines[0].endswith(('no bag written (the recorder had not started it)',
-                                  'not marked (no metadata.yaml: the recorder did not close it)',
-                                  'marked suspect (custom_data.suspect in metadata.yaml)'))
+        assert any(v in lines[0] for v in (
+            'no bag written (the recorder had not started it)',
+            'not marked (no metadata.yaml: the recorder did not close it)',
+            'marked suspect (custom_data.suspect in metadata.yaml)'))
     else:
         assert 'aborted at t = ' in lines[0]
     if 'marked suspect' in lines[0]:

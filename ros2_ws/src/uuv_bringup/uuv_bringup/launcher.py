@@ -590,7 +590,9 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         if foreign is not None:  # another run's publisher: one line, the bag marked suspect
             line = runinfo.foreign_line(*foreign, children, sc.run.id)
             verdict = runinfo.bag_verdict(bag if record else None, line)
-            print(f'run_fleet: {line}; {verdict}', file=sys.stderr)
+            print(f"run_fleet: {line}; {verdict}; allowed only this run on its fleet's "
+                  'topics: stop the other process, or choose another ROS_DOMAIN_ID',
+                  file=sys.stderr)
             return ExitCode.FOREIGN_PUBLISHER
         for c in children:
             if (
