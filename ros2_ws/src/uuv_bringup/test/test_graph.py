@@ -137,3 +137,33 @@ def test_graph_matches_batch_core(short_run):
         assert np.abs(v.nu - res.nu[:, i]).max() < 1e-9
         flags = np.isin(stamps, v.event_t_ns)
         assert np.array_equal(flags, res.event[:, i])
+
+
+def test_an_independent_reader_decodes_the_bag_as_rosbags_does(short_run):
+    """
+    The mcap library's own ROS 2 decoder (mcap-ros2-support) reads every channel of the bag.
+
+    It decodes each message from the ros2msg schema stored in the file (not from rclpy), so
+    Foxglove, Lichtblick and PlotJuggler, which read MCAP the same way, see what rosbags sees:
+    the same topics and counts, and every trigger event's diagnostics.
+    """
+    from mcap_ros2.reader import read_ros2_messages
+
+    _, out = short_run
+    _, counts = _counts(out)
+    seen: Counter = Counter()
+    schemas = {}
+    triggers = 0
+    for f in sorted(out.glob('*.mcap')):
+        for m in read_ros2_messages(f):
+            seen[m.channel.topic] += 1
+            schemas[m.channel.topic] = (m.schema.encoding, m.schema.name)
+            if m.channel.topic.endswith('/trigger'):
+                (status,) = m.ros_msg.status
+                values = {kv.key: kv.value for kv in status.values}
+                assert float(values['threshold_L']) > 0 and values['cause']
+                triggers += 1
+    assert seen == counts and len(seen) >= 15
+    assert all(enc == 'ros2msg' for enc, _ in schemas.values())
+    assert schemas['/uuv_1/odom'][1] == 'nav_msgs/msg/Odometry'
+    assert triggers == sum(n for t, n in counts.items() if t.endswith('/trigger')) > 3
