@@ -769,8 +769,11 @@ def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed) -> 
         if bag is not None:
             print(f'{"" if rep_plant.get("run_id") else chr(10)}bag: {bag}')
     if plant_code == ExitCode.BAD_INPUT:
-        print(f'run_fleet: the plant refused the scenario: {plant.last_error()}', file=sys.stderr)
-        return ExitCode.BAD_INPUT
+        # The launcher validated the scenario before starting anything, so a node refusing it
+        # now is an inconsistency between the two checks (a defect), not bad input: exit 1.
+        print(f'run_fleet: internal error: the plant refused a scenario the launcher had '
+              f'accepted: {plant.last_error()}', file=sys.stderr)
+        return ExitCode.FAILURE
     lines, write_failed, disk_full = failed
     if write_failed:  # the bag, a report or a log is incomplete: said before anything else
         for line in lines:
