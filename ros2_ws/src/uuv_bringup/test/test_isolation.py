@@ -46,10 +46,18 @@ while time.monotonic() < end:
 
 
 def _sequences(bag: Path) -> dict[str, list]:
-    """Return topic -> [(bag time, bytes)] of a bag, the mission config without its run."""
+    """
+    Return topic -> [(bag time, bytes)] of a bag, the mission config without its run.
+
+    /parameter_events is left out: the nodes' parameter declarations at start-up race with
+    the recorder's subscription (wall clock, not the lockstep sample sequence), so whether the
+    bag holds them differs from run to run.
+    """
     raw = read_bag(bag)
     out = {}
     for topic, msgs in raw.data.items():
+        if topic == '/parameter_events':
+            continue
         seq = list(zip(raw.times[topic], msgs))
         if topic == names.CONFIG_TOPIC:
             seq = [(t, comparable_config(json.loads(string_from_cdr(m)))) for t, m in seq]

@@ -8,7 +8,7 @@ import re
 
 from uuv_msgs_py.schema import shown
 
-__all__ = ['positive_int', 'positive_float']
+__all__ = ['positive_int', 'positive_float', 'port_number']
 
 _DIGITS = re.compile(r'\s*[+-]?[0-9][0-9_]*\s*')
 
@@ -35,4 +35,15 @@ def positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f'{shown(text)} is not a number') from None
     if not (math.isfinite(v) and v > 0):
         raise argparse.ArgumentTypeError(f'{shown(text)[1:-1]} is not a finite number > 0')
+    return v
+
+
+def port_number(text: str) -> int:
+    """Return a TCP port 0..65535 (0: any free port), or refuse it (argparse: one line)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{shown(text)} is not a port number') from None
+    if not 0 <= v <= 65535:
+        raise argparse.ArgumentTypeError(f'{v}: allowed a port 1..65535, or 0 for any free one')
     return v

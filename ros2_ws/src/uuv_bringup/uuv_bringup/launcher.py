@@ -57,6 +57,7 @@ from uuv_msgs_py.runguard import RUN_ID_ENV
 from uuv_msgs_py.schema import shown
 
 from . import runinfo, viewer_core
+from .cli import port_number as _port_number
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
 from .paths import DEFAULT_SCENARIO, REPO
@@ -150,7 +151,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument('--quiet', action='store_true', help='no progress lines')
     # The live view (uuv_bringup.viewer_node): a Foxglove WebSocket server for Foxglove/Lichtblick.
     p.add_argument('--view', nargs='?', const=viewer_core.DEFAULT_PORT, metavar='PORT',
-                   type=viewer_core.port_number, help='serve the fleet live to Foxglove or '
+                   type=_port_number, help='serve the fleet live to Foxglove or '
                    f'Lichtblick on PORT (default {viewer_core.DEFAULT_PORT}; 0: any free port)')
     p.add_argument('--view-host', metavar='HOST', help='with --view: the address to listen on '
                    f'(default {viewer_core.DEFAULT_HOST}, this machine only)')

@@ -37,6 +37,8 @@ from uuv_msgs_py import names
 from uuv_msgs_py.cdr import formation_from_cdr, odometry_from_cdr, path_from_cdr
 from uuv_msgs_py.cdr import string_from_cdr, TRIGGER_KEYS, yaw_to_quaternion
 
+from .cli import port_number  # noqa: F401 - the viewer's option type lives with the others
+
 __all__ = [
     'DEFAULT_HOST',
     'DEFAULT_PORT',
@@ -192,19 +194,6 @@ def ros2msg_schema(msgtype: str) -> str:
 
 
 # --------------------------------------------------------------------------- options
-
-
-def port_number(text: str) -> int:
-    """Return a TCP port 0..65535 (0: any free port), or refuse it (argparse: one line)."""
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a port number') from None
-    if not 0 <= v <= 65535:
-        raise argparse.ArgumentTypeError(f'{v}: allowed a port 1..65535, or 0 for any free one')
-    return v
 
 
 def check_bind(host: str, port: int) -> None:

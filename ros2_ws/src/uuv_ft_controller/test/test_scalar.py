@@ -146,16 +146,25 @@ def _pinned_mission(gains: ControllerGains, samples: int, eta0,
     return events
 
 
-def test_free_running_steps_agree_closely():
-    """Without synchronisation, over 3 s of the paper's defaults: events identical."""
-    gains = ControllerGains()
+def _free_run(samples: int, retune_at: int | None = None) -> list[str]:
+    """
+    Both implementations free-running (each its own state) on the paper's defaults.
+
+    The vehicle follows the reference implementation's wrench; every sample must agree
+    (_agree). ``retune_at``: both switch to L = 100 before that sample. Returns the causes.
+    """
     nominal = VehicleParams()
+    gains = ControllerGains()
     fast = ScalarStep(gains, nominal, sample_period_s=DT)
     ref = ArrayStep(gains, nominal, sample_period_s=DT)
     p0, _ = PathReference(SPath()).evaluate1(0.0)
     veh = _Vehicle(tuple(p + d for p, d in zip(p0, (0.5, -0.4, 0.1))), nominal.m, echo=True)
     src = ReferenceTracking(PathReference(SPath()), np.zeros((1, 3)))
-    for k in range(300):
+    causes = []
+    for k in range(samples):
+        if k == retune_at:
+            fast.retune(ControllerGains(L=100.0))
+            ref.retune(ControllerGains(L=100.0))
         t = k * DT
         nu, a_b = veh.body()
         eta_e, nu_d = src.errors(t, veh.eta[None, :])
@@ -164,7 +173,14 @@ def test_free_running_steps_agree_closely():
         f = fast.step(veh.eta.tolist(), nu.tolist(), a_b.tolist(), eta_e[0].tolist(),
                       nu_d[0].tolist(), tau_applied=None if applied is None else applied.tolist())
         _agree(f, r, k)
+        causes.append(r.cause)
         veh.advance(r.tau, t)
+    return causes
+
+
+def test_free_running_steps_agree_closely():
+    """Without synchronisation, over 3 s of the paper's defaults: events identical."""
+    assert 'chi>=L' in _free_run(300)
 
 
 @pytest.mark.parametrize('name', list(VARIANTS))
@@ -249,28 +265,7 @@ def test_fused_step_matches_the_reference_across_a_retune(name):
 
 def test_free_running_steps_agree_across_a_retune():
     """Without synchronisation: L 1 -> 100 at sample 150 of 300, events identical."""
-    nominal = VehicleParams()
-    gains = ControllerGains()
-    fast = ScalarStep(gains, nominal, sample_period_s=DT)
-    ref = ArrayStep(gains, nominal, sample_period_s=DT)
-    p0, _ = PathReference(SPath()).evaluate1(0.0)
-    veh = _Vehicle(tuple(p + d for p, d in zip(p0, (0.5, -0.4, 0.1))), nominal.m, echo=True)
-    src = ReferenceTracking(PathReference(SPath()), np.zeros((1, 3)))
-    causes = []
-    for k in range(300):
-        if k == 150:
-            fast.retune(ControllerGains(L=100.0))
-            ref.retune(ControllerGains(L=100.0))
-        t = k * DT
-        nu, a_b = veh.body()
-        eta_e, nu_d = src.errors(t, veh.eta[None, :])
-        applied = None if k == 0 else veh.applied
-        r = ref.step(veh.eta, nu, a_b, eta_e[0], nu_d[0], tau_applied=applied)
-        f = fast.step(veh.eta.tolist(), nu.tolist(), a_b.tolist(), eta_e[0].tolist(),
-                      nu_d[0].tolist(), tau_applied=None if applied is None else applied.tolist())
-        _agree(f, r, k)
-        causes.append(r.cause)
-        veh.advance(r.tau, t)
+    causes = _free_run(300, retune_at=150)
     assert 'chi>=L' in causes[150:]  # the retuned rule fired (and both agreed on it)
 
 
