@@ -1041,24 +1041,13 @@ def print_table(res: dict) -> None:
         f'load average at start {m["loadavg_start"]}, at end {m.get("loadavg_end")}'
         f'{"  (quick run)" if res["quick"] else ""}'
     )
-    if 'graph' in res:
-        _print_graph(res)
-    if 'step_cost_us' in res:
-        _print_steps(res)
-    if 'trigger' in res:
-        _print_trigger(res)
-    if 'batch' in res:
-        _print_batch(res)
-    if 'dds_round_trip' in res:
-        _print_dds(res)
-    if 'real_time' in res:
-        _print_real_time(res)
-    if 'mission_length' in res:
-        _print_mission_length(res)
-    if 'soak' in res:
-        _print_soak(res)
-    if 'viewer' in res:
-        _print_viewer(res)
+    printers = {'graph': _print_graph, 'step_cost_us': _print_steps, 'trigger': _print_trigger,
+                'batch': _print_batch, 'dds_round_trip': _print_dds,
+                'real_time': _print_real_time, 'mission_length': _print_mission_length,
+                'soak': _print_soak, 'viewer': _print_viewer}
+    for key, show in printers.items():  # the sections measured, in the table's order
+        if key in res:
+            show(res)
     _print_targets_profile(res)
 
 

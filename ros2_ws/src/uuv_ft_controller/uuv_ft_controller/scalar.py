@@ -330,6 +330,16 @@ class ScalarStep:
         return VehicleOutput(self.tau, tau_c, event, cause, chi, e0, tuple(eta_e), e2, w_hat)
 
 
+def _row(x) -> np.ndarray:
+    """A 3-sequence as the (1, 3) array FixedTimeController takes."""
+    return np.asarray(x, dtype=float).reshape(1, 3)
+
+
+def _tup(a: np.ndarray) -> tuple:
+    """Row 0 of an (N, 3) array as a tuple of floats."""
+    return tuple(a[0].tolist())
+
+
 class ArrayStep:
     """The reference implementation (``FixedTimeController``, N = 1) behind the same interface."""
 
@@ -356,13 +366,11 @@ class ArrayStep:
     def step(self, eta: Vec, nu: Vec, a_b: Vec, eta_e: Vec, nu_d: Vec,
              tau_applied: Vec | None = None) -> VehicleOutput:
         """One sample (``FixedTimeController.step`` on (1, 3) arrays)."""
-        row = lambda x: np.asarray(x, dtype=float).reshape(1, 3)  # noqa: E731
-        out = self.ctrl.step(row(eta), row(nu), row(a_b), row(eta_e), row(nu_d),
-                             tau_applied=None if tau_applied is None else row(tau_applied))
-        tup = lambda a: tuple(a[0].tolist())  # noqa: E731
-        return VehicleOutput(tup(out.tau), tup(out.tau_c), bool(out.event[0]),
-                             str(self.ctrl.trigger.cause[0]), float(out.chi[0]), tup(out.e0),
-                             tup(out.eta_e), tup(out.e2), tup(out.w_hat))
+        out = self.ctrl.step(_row(eta), _row(nu), _row(a_b), _row(eta_e), _row(nu_d),
+                             tau_applied=None if tau_applied is None else _row(tau_applied))
+        return VehicleOutput(_tup(out.tau), _tup(out.tau_c), bool(out.event[0]),
+                             str(self.ctrl.trigger.cause[0]), float(out.chi[0]), _tup(out.e0),
+                             _tup(out.eta_e), _tup(out.e2), _tup(out.w_hat))
 
 
 def retuned_rule(old: ControllerGains, new: ControllerGains,
