@@ -331,12 +331,12 @@ class ScalarStep:
 
 
 def _row(x) -> np.ndarray:
-    """A 3-sequence as the (1, 3) array FixedTimeController takes."""
+    """Return a 3-sequence as the (1, 3) array FixedTimeController takes."""
     return np.asarray(x, dtype=float).reshape(1, 3)
 
 
 def _tup(a: np.ndarray) -> tuple:
-    """Row 0 of an (N, 3) array as a tuple of floats."""
+    """Return row 0 of an (N, 3) array as a tuple of floats."""
     return tuple(a[0].tolist())
 
 
