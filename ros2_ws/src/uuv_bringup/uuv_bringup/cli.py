@@ -8,7 +8,12 @@ import re
 
 from uuv_msgs_py.schema import shown
 
-__all__ = ['positive_int', 'positive_float', 'port_number']
+__all__ = ['UsageError', 'positive_int', 'positive_float', 'port_number', 'vehicle_list']
+
+
+class UsageError(Exception):
+    """Bad input from the user: one line, exit status 2."""
+
 
 _DIGITS = re.compile(r'\s*[+-]?[0-9][0-9_]*\s*')
 
@@ -47,3 +52,17 @@ def port_number(text: str) -> int:
     if not 0 <= v <= 65535:
         raise argparse.ArgumentTypeError(f'{v}: allowed a port 1..65535, or 0 for any free one')
     return v
+
+
+def vehicle_list(text: str) -> tuple[int, ...]:
+    """Return vehicle indices from ``1,3`` (each >= 1, no repeats, sorted), or refuse them."""
+    out = []
+    for item in text.split(','):
+        item = item.strip().removeprefix('uuv_')
+        if not (item.isdigit() and len(item) <= 6 and int(item) >= 1):
+            raise argparse.ArgumentTypeError(f'{shown(text)}: allowed vehicle indices >= 1 '
+                                             'joined by commas, e.g. 1,3')
+        out.append(int(item))
+    if len(set(out)) != len(out):
+        raise argparse.ArgumentTypeError(f'{shown(text)}: a vehicle is named twice')
+    return tuple(sorted(out))

@@ -31,19 +31,14 @@ launcher then stops every node, marks the bag suspect and ends with status 6
 from __future__ import annotations
 
 import argparse
-from collections import deque
-import ctypes
 from dataclasses import replace
 import datetime as _dt
-import json
 import os
 from pathlib import Path
 import shutil
 import signal
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 import traceback
 
@@ -51,34 +46,30 @@ from uuv_ft_controller.gains import ControllerGains, GainsError
 from uuv_ft_controller.scenario import load_scenario, Scenario, ScenarioError
 from uuv_ft_controller.slice import slice_for
 from uuv_msgs_py import names
-from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, parse_status, write_failure
-from uuv_msgs_py.mission import MissionError, parse_mission_text
+from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, write_failure
+from uuv_msgs_py.mission import MissionError, parse_mission_text, RUN_ID
 from uuv_msgs_py.runguard import RUN_ID_ENV
 from uuv_msgs_py.schema import shown
 
-from . import runinfo, viewer_core
+from . import remote, runinfo, viewer_core
+from .children import Child, END_STOP_TIMEOUT_S, stop
 from .cli import port_number as _port_number
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
+from .cli import UsageError
+from .cli import vehicle_list as _vehicle_list
 from .paths import DEFAULT_SCENARIO, REPO
-from .rosenv import claim_domain, DomainBusy, ros_environment
+from .rosenv import claim_domain, DomainBusy, MAX_DOMAIN_ID, ros_environment
+from .runfolder import check_out, load_json, write_json
 
-__all__ = ['main', 'parse_args', 'resolve', 'UsageError', 'REPO', 'DEFAULT_SCENARIO']
+__all__ = ['main', 'parse_args', 'resolve', 'check_out', 'UsageError', 'REPO', 'DEFAULT_SCENARIO',
+           'MAX_DOMAIN_ID']
 
 
-STOP_TIMEOUT_S = 2.0
-"""Each stop phase (nodes, then recorder) waits this long before SIGKILL: all gone within 5 s."""
-END_STOP_TIMEOUT_S = 15.0
-"""At the normal end of a mission, how long each stop phase waits before SIGKILL."""
 DEFAULT_ACK_TIMEOUT_S = 5.0
-MAX_DOMAIN_ID = 232
-"""Largest ROS_DOMAIN_ID ROS 2 accepts (the DDS port mapping, REP 2005 / ROS 2 docs)."""
-TAIL_LINES = 50
-"""Lines of each node's output (status lines aside) the launcher keeps in memory."""
-
-
-class UsageError(Exception):
-    """Bad input from the user: one line, exit status 2."""
+DEFAULT_READY_TIMEOUT_S = 120.0
+"""The plant's wait for the hand-shake (s): the slowest start measured is under 10 s."""
+ROLES = ('all', 'plant', 'controllers')
 
 
 class _Parser(argparse.ArgumentParser):
@@ -158,7 +149,23 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument('--view-rate', type=_positive_float, metavar='HZ', help='with --view: at '
                    'most HZ messages per wall second per topic (default '
                    f'{viewer_core.DEFAULT_RATE_HZ:g})')
+    # The fleet across hosts (docs/multi-host.md): the plant's host and the controllers' hosts.
+    p.add_argument('--role', choices=ROLES, default='all',
+                   help='all: the whole graph here (default); plant: the plant, reference, '
+                   'recorder and channel, the controllers on other hosts; controllers: this '
+                   "host's controllers, joining a run started with --role plant")
+    p.add_argument('--only', type=_vehicle_list, metavar='I,J',
+                   help='with --role controllers: only these vehicles (default every one)')
+    p.add_argument('--join', metavar='RUN_ID', help='with --role controllers: the run to join '
+                   '(default the only one on the domain)')
+    p.add_argument('--join-timeout', type=_positive_float, metavar='S',
+                   help="with --role controllers: wall seconds to wait for the run's "
+                   f'/mission/config (default {remote.DEFAULT_JOIN_TIMEOUT_S:g})')
+    p.add_argument('--ready-timeout', type=_positive_float, metavar='S',
+                   help='wall seconds the plant waits for every controller to be ready before '
+                   f'giving up with status 4 (default {DEFAULT_READY_TIMEOUT_S:g})')
     ns = p.parse_args(argv)
+    _check_role(ns, p)
     if ns.view is None and (ns.view_host is not None or ns.view_rate is not None):
         raise UsageError('--view-host/--view-rate need --view')
     if ns.view is not None:
@@ -174,6 +181,32 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     if ns.measure_response and not ns.real_time:
         raise UsageError('--measure-response needs --real-time (lockstep always measures)')
     return ns
+
+
+ROLE_CONTROLLERS_ALLOWS = ('--role', '--only', '--join', '--join-timeout', '--compose', '--out',
+                           '--overwrite', '--quiet')
+"""The options of ``--role controllers``: the mission and its launch settings come from the
+plant host (/mission/config), so every other option belongs there."""
+
+
+def _check_role(ns: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    """Refuse options that do not go with the role (one line naming them)."""
+    if ns.role != 'controllers':
+        given = [o for o, v in (('--only', ns.only), ('--join', ns.join),
+                                ('--join-timeout', ns.join_timeout)) if v is not None]
+        if given:
+            raise UsageError(f'{"/".join(given)} need{"s" * (len(given) == 1)} --role controllers')
+        return
+    extra = [a.option_strings[0] for a in parser._actions
+             if a.option_strings and a.option_strings[0] not in ROLE_CONTROLLERS_ALLOWS
+             and a.dest != 'help' and getattr(ns, a.dest) != a.default]
+    if extra:
+        raise UsageError(f'{", ".join(extra)}: not with --role controllers, which takes the '
+                         'mission and its settings from the plant host (/mission/config); '
+                         f'allowed {", ".join(ROLE_CONTROLLERS_ALLOWS[1:])}')
+    if ns.join is not None and not RUN_ID.fullmatch(ns.join):
+        raise UsageError(f'--join {shown(ns.join)}: allowed a run identifier as run_fleet.py '
+                         'printed it (e.g. 20261215-101500-3fa2c1d4e5f6)')
 
 
 def _parse_gain(text: str):
@@ -213,170 +246,8 @@ def resolve(ns: argparse.Namespace) -> tuple[Scenario, Path]:
         out = Path('runs') / f'{stamp}_{sc.name}'
     else:
         out = ns.out
-    if out.exists() and not ns.overwrite:
-        what = (
-            'holds a bag'
-            if (out / 'metadata.yaml').exists() or list(out.glob('*.mcap'))
-            else 'exists'
-        )
-        raise UsageError(f'--out {str(out)!r}: folder {what}; choose another or pass --overwrite')
-    if out.exists() and not out.is_dir():
-        raise UsageError(f'--out {str(out)!r}: is a file; allowed a folder path')
-    if out.exists() and ns.overwrite and not _is_run_folder(out):
-        raise UsageError(
-            f'--out {str(out)!r}: --overwrite replaces only a folder this launcher wrote (a '
-            'bag with metadata.yaml or .mcap files, reports/ and scenario.json); this one is '
-            'not: choose another --out'
-        )
+    check_out(out, ns.overwrite)
     return sc, out
-
-
-def _is_run_folder(folder: Path) -> bool:
-    """Return True if ``folder`` holds nothing but what a run writes (safe to replace)."""
-    allowed = {'metadata.yaml', 'scenario.json', 'logs', 'reports', 'slices'}
-    names = [p.name for p in folder.iterdir()]
-    is_bag = 'metadata.yaml' in names or any(n.endswith('.mcap') for n in names)
-    return (is_bag or 'reports' in names) and all(
-        n in allowed or n.endswith('.mcap') for n in names)
-
-
-def _pdeathsig():
-    try:
-        libc = ctypes.CDLL('libc.so.6', use_errno=True)
-        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except OSError:
-        pass
-
-
-def _write_all(f, data: bytes) -> None:
-    """Write ``data`` to the unbuffered file ``f`` whole (a short write is continued)."""
-    view = memoryview(data)
-    while view:
-        n = f.write(view)
-        if not n:
-            raise OSError(0, 'write made no progress')
-        view = view[n:]
-
-
-class Child:
-    """
-    One node process; its stdout and stderr (one pipe) are read by a thread of the launcher.
-
-    Each line goes to ``log_path`` (a line that cannot be written, e.g. on a full disk, is
-    counted in :attr:`lost_lines`, and a marker says where lines are missing once writing
-    works again), non-status lines into :attr:`tail`, status lines (JSON) into
-    :attr:`events` by event name and to ``on_status``.
-    """
-
-    def __init__(
-        self,
-        name: str,
-        module: str,
-        params: dict,
-        env: dict,
-        logdir: Path,
-        namespace: str | None = None,
-        on_status=None,
-        pre_args: list[str] | None = None,
-    ) -> None:
-        self.name = name
-        self.killed_after_s: float | None = None
-        args = [sys.executable, '-m', module, *(pre_args or []), '--ros-args']
-        if namespace:
-            args += ['-r', f'__ns:={namespace}']
-        for k, v in params.items():
-            if isinstance(v, bool):
-                v = 'true' if v else 'false'
-            args += ['-p', f'{k}:={v}']
-        self.log_path = logdir / f'{name.strip("/").replace("/", "_")}.log'
-        self.log = open(self.log_path, 'wb', buffering=0)
-        self.tail: deque[str] = deque(maxlen=TAIL_LINES)
-        self.events: dict[str, dict] = {}
-        self.log_error: OSError | None = None
-        self.lost_lines = 0
-        self._missing = 0  # lines lost since the last one written
-        self._on_status = on_status
-        self.proc = subprocess.Popen(
-            args,
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL,
-            preexec_fn=_pdeathsig,
-        )
-        self._reader = threading.Thread(target=self._pump, name=f'{name} output', daemon=True)
-        self._reader.start()
-
-    def _pump(self) -> None:
-        for raw in self.proc.stdout:
-            self._log(raw)
-            line = raw.decode('utf-8', 'replace').strip()
-            if not line:
-                continue
-            status = parse_status(line)
-            if status is None:
-                self.tail.append(line)
-                continue
-            self.events[status['event']] = status
-            if self._on_status is not None:
-                self._on_status(status)
-
-    def _log(self, data: bytes) -> None:
-        if self._missing:
-            why = self.log_error.strerror if self.log_error else 'write error'
-            data = f'[run_fleet: {self._missing} line(s) lost here: {why}]\n'.encode() + data
-        try:
-            _write_all(self.log, data)
-        except (OSError, ValueError) as err:  # ValueError: the log was closed (the very end)
-            if self.log_error is None and isinstance(err, OSError):
-                self.log_error = err
-            self._missing += 1
-            self.lost_lines += 1
-            return
-        self._missing = 0
-
-    def finish_output(self, timeout: float = 2.0) -> None:
-        """Wait (up to ``timeout``) until every line the process wrote has been read."""
-        self._reader.join(timeout)
-
-    def poll(self):
-        return self.proc.poll()
-
-    def interrupt(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-
-    def wait(self, timeout: float) -> int:
-        try:
-            return self.proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.killed_after_s = timeout
-            self.proc.kill()
-            return self.proc.wait()
-
-    def why(self) -> str:
-        """Return how this child ended: its status and its last log line (one line)."""
-        code = self.proc.returncode
-        if self.killed_after_s is not None:
-            head = f'killed after {self.killed_after_s:.1f} s without exiting on SIGINT'
-        else:
-            head = f'status {code}'
-        cause = self.last_error()
-        return f'{head}: {cause}' if cause else head
-
-    def last_error(self) -> str:
-        """Return the last line the process wrote, status lines aside ('' if none)."""
-        if self.proc.poll() is not None:
-            self.finish_output(0.5)  # an ended process: its last lines may still be in the pipe
-        return self.tail[-1] if self.tail else ''
-
-
-def _stop(children: list[Child], timeout: float = STOP_TIMEOUT_S) -> None:
-    for c in children:
-        c.interrupt()
-    deadline = time.monotonic() + timeout
-    for c in children:
-        c.wait(max(0.1, deadline - time.monotonic()))
 
 
 def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = None) -> int:
@@ -385,8 +256,12 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         env['ROS_DOMAIN_ID'] = str(domain)
     # The run's identity: in the scenario the nodes read (/mission/config, the bag) and, as
     # their DDS enclave, in every node (uuv_msgs_py.runguard).
-    sc = replace(sc, run=runinfo.run_info())
+    sc = replace(sc, run=runinfo.run_info(launch={
+        'lockstep': not ns.real_time, 'record': not ns.no_record,
+        'acknowledge_samples': ns.measure_response, 'ack_timeout_s': ns.ack_timeout,
+        'ready_timeout_s': ns.ready_timeout or DEFAULT_READY_TIMEOUT_S}))
     env[RUN_ID_ENV] = sc.run.id
+    plant_only = ns.role == 'plant'
     if ns.overwrite and out.exists():
         shutil.rmtree(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -483,7 +358,9 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             )
             children.append(viewer)
         controllers = []
-        if ns.compose:
+        if plant_only:  # the controllers run on other hosts (uuv_bringup.remote)
+            pass
+        elif ns.compose:
             c = Child(
                 'controllers',
                 'uuv_ft_controller.controller_node',
@@ -501,7 +378,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             )
             controllers.append(c)
             children.append(c)
-        for i in range(1, 0 if ns.compose else sc.n_vehicles + 1):
+        for i in range(1, 0 if ns.compose or plant_only else sc.n_vehicles + 1):
             vn = names.vehicle_name(i)
             c = Child(
                 f'{vn}/controller',
@@ -529,6 +406,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
                 'record': record,
                 'rate_factor': ns.rate_factor,
                 'ack_timeout_s': ns.ack_timeout,
+                'ready_timeout_s': ns.ready_timeout or DEFAULT_READY_TIMEOUT_S,
                 'report': str(repdir / 'plant.json'),
             },
             env,
@@ -536,6 +414,8 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             on_status=on_plant_status,
         )
         children.append(plant)
+        if plant_only:  # what to run on the controllers' hosts
+            print(remote.join_hint(sc, env), flush=True)
 
         died: dict[str, str] = {}  # node name -> how it ended
         bag_failed = False
@@ -560,9 +440,9 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         if interrupted['sig'] is not None:
             name = signal.Signals(interrupted['sig']).name
             say(f'run_fleet: {name} received, stopping every node')
-            _stop([plant] + controllers + [reference])
+            stop([plant] + controllers + [reference])
             if recorder:
-                _stop([recorder])
+                stop([recorder])
             plant.finish_output(1.0)
             return (
                 ExitCode.INTERRUPTED
@@ -572,9 +452,9 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         if bag_failed or foreign is not None:
             if bag_failed:
                 say('run_fleet: a write failed (see below), stopping every node')
-            _stop([plant] + controllers + [reference], END_STOP_TIMEOUT_S)
+            stop([plant] + controllers + [reference], END_STOP_TIMEOUT_S)
             if recorder:
-                _stop([recorder], END_STOP_TIMEOUT_S)
+                stop([recorder], END_STOP_TIMEOUT_S)
             plant_code = plant.proc.returncode
         else:
             plant_code = plant.wait(1.0)
@@ -582,9 +462,9 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
             time.sleep(0.3)  # let the last wrench/trigger messages reach the recorder
             # A normal end: nodes write their reports on the way out; with many processes on
             # few cores that can take longer than the 2 s an interrupt allows.
-            _stop(controllers + [reference], END_STOP_TIMEOUT_S)
+            stop(controllers + [reference], END_STOP_TIMEOUT_S)
             if recorder:
-                _stop([recorder], END_STOP_TIMEOUT_S)
+                stop([recorder], END_STOP_TIMEOUT_S)
         for c in children:
             c.finish_output()
         foreign = foreign or runinfo.foreign_event(children)
@@ -606,7 +486,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
                 say(f'run_fleet: /{c.name} ended with {died[c.name]}')
         failed = _write_failures(children, recorder, out)
         return _summarise(sc, out, bag if record else None, repdir, plant, plant_code, died, quiet,
-                          failed)
+                          failed, controllers_here=not plant_only)
     except OSError as err:  # a log could not even be created: the disk is full
         if not is_disk_full(err):
             raise
@@ -615,7 +495,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         return ExitCode.DISK_FULL
     finally:
         if viewer is not None:
-            _stop([viewer])
+            stop([viewer])
         for c in children:
             if c.poll() is None:
                 c.proc.kill()
@@ -634,25 +514,17 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
                   file=sys.stderr)
 
 
-def _write_json(path: Path, obj) -> None:
-    """Write ``obj`` as JSON to ``path``; an OSError names the file (a full disk's does not)."""
-    try:
-        path.write_text(json.dumps(obj, indent=1))
-    except OSError as err:
-        raise OSError(err.errno, err.strerror, str(path)) from None
-
-
 def _prepare(work: Path, sc: Scenario) -> tuple[Path, Path]:
     """Write what the nodes read into ``work``: the scenario and each controller's slice."""
     (work / 'logs').mkdir()
     (work / 'reports').mkdir()
     scenario_file = work / 'scenario.json'
-    _write_json(scenario_file, sc.to_dict())
+    write_json(scenario_file, sc.to_dict())
     # Each controller gets only its slice of the mission (uuv_ft_controller.slice).
     slice_dir = work / 'slices'
     slice_dir.mkdir()
     for i in range(1, sc.n_vehicles + 1):
-        _write_json(slice_dir / f'{names.vehicle_name(i)}_slice.json', slice_for(sc, i).to_dict())
+        write_json(slice_dir / f'{names.vehicle_name(i)}_slice.json', slice_for(sc, i).to_dict())
     return scenario_file, slice_dir
 
 
@@ -704,20 +576,14 @@ def _write_failures(children: list[Child], recorder: Child | None, out: Path
     return lines, bool(lines), disk
 
 
-def _load(path: Path) -> dict | None:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-
-
-def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed) -> int:
-    rep_plant = _load(repdir / 'plant.json') or {}
+def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed,
+               controllers_here: bool = True) -> int:
+    rep_plant = load_json(repdir / 'plant.json') or {}
     dead = list(rep_plant.get('dead_controllers', []))
     rows = []
     for i in range(1, sc.n_vehicles + 1):
         vn = names.vehicle_name(i)
-        r = _load(repdir / f'{vn}_controller.json')
+        r = load_json(repdir / f'{vn}_controller.json')
         if r is None:  # not written (a full disk, a killed node): nothing to show
             rows.append(None)
             continue
@@ -742,7 +608,9 @@ def _summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed) -> 
         fmt = lambda v, f: '-' if v is None else format(v, f)  # noqa: E731
         for i, row in enumerate(rows, start=1):
             if row is None:
-                print(f'{names.vehicle_name(i):8} (no report)')
+                where = ('(no report)' if controllers_here else '(controller on another host: '
+                         'its report is there, its messages in the bag)')
+                print(f'{names.vehicle_name(i):8} {where}')
                 continue
             vn, ev, s, ratio, fe, mn, mean = row
             print(
@@ -827,6 +695,8 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str]) -> int:
     try:
         ns = parse_args(argv)
+        if ns.role == 'controllers':  # joins a run: no scenario here, no domain claimed
+            return remote.run_controllers(ns)
         sc, out = resolve(ns)
     except (UsageError, ScenarioError) as err:
         print(f'run_fleet: {err}', file=sys.stderr)

@@ -20,7 +20,10 @@ from pathlib import Path
 import random
 
 __all__ = ['ros_environment', 'pick_domain_id', 'claim_domain', 'DomainClaim', 'DomainBusy',
-           'domain_is_free', 'LOCK_DIR']
+           'domain_is_free', 'LOCK_DIR', 'MAX_DOMAIN_ID']
+
+MAX_DOMAIN_ID = 232
+"""Largest ROS_DOMAIN_ID ROS 2 accepts (the DDS port mapping, REP 2005 / ROS 2 docs)."""
 
 # Domain IDs 1..101 are safe on every OS for Fast DDS's port mapping (0 is the common default).
 _DOMAIN_RANGE = (1, 101)

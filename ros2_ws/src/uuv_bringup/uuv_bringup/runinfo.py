@@ -70,9 +70,15 @@ def package_versions(packages: Iterable[str] = PACKAGES) -> dict[str, str]:
     return out
 
 
-def run_info() -> RunInfo:
-    """Return this run's identity: a new identifier, the git commit, the package versions."""
-    return RunInfo(new_run_id(), git_commit(), MappingProxyType(package_versions()))
+def run_info(launch: dict[str, Any] | None = None) -> RunInfo:
+    """
+    Return this run's identity: a new identifier, the git commit, the package versions.
+
+    ``launch``: the launch settings that controllers joining from another host must match
+    (uuv_msgs_py.mission.LAUNCH_KEYS).
+    """
+    return RunInfo(new_run_id(), git_commit(), MappingProxyType(package_versions()),
+                   MappingProxyType(dict(launch or {})))
 
 
 def bag_verdict(bag: Path | None, line: str) -> str:

@@ -37,6 +37,7 @@ import math
 import os
 from pathlib import Path
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, WrenchStamped
@@ -70,6 +71,15 @@ ABSURD_ACCEL = 1e4
 """Accelerations beyond this (m/s^2, rad/s^2) are corrupt."""
 MAX_VEHICLES = 9999
 """Largest fleet (and vehicle index) the parameters accept."""
+MAX_WAIT_S = 1e9
+"""Largest end time or timeout the parameters accept (s; the mission's cap on its duration)."""
+END_GRACE_S = 2.0
+"""A controller that ends on its own keeps spinning this long (wall) after the mission's last
+sample, so that its last messages leave (they are sent at once; a lost one is repaired by DDS
+within this time on a working link). Not ``wait_for_all_acked``: measured, the plant host's
+readers acknowledge at Fast DDS's heartbeat period (3 s) and may be gone by then, and a gone
+reader blocks the wait until its lease ends (20 s). A last acknowledgement lost for longer is
+not silent: the plant declares the controller dead (exit 3)."""
 PARAMETERS = (
     Param('scenario', '', "scenario file (YAML, or the launcher's JSON); empty: the built-in "
           'paper mission'),
@@ -84,6 +94,16 @@ PARAMETERS = (
           "empty: cut from 'scenario' (a node started by hand)"),
     Param('vehicle_index', 0, "this controller's vehicle i (1..N of the scenario); 0: from the "
           'namespace /uuv_<i>', f'0..{MAX_VEHICLES}', 0, MAX_VEHICLES),
+    Param('end_at_s', -1.0, "the mission's last sample time (s): once the sample stamped then "
+          f'is handled, spin {END_GRACE_S:g} s more (its last messages leave), then exit 0; < 0: '
+          "run until stopped (a controller on the plant's host, which the launcher stops)",
+          f'in [-1, {MAX_WAIT_S:g}] s', -1.0, MAX_WAIT_S),
+    Param('start_timeout_s', 0.0, 'with end_at_s: exit 4 if no sample has come this many wall '
+          'seconds after the start (the plant never started); 0: wait for ever',
+          f'in [0, {MAX_WAIT_S:g}] s', 0.0, MAX_WAIT_S),
+    Param('idle_exit_s', 0.0, 'with end_at_s: exit 1 if no sample has come this many wall '
+          'seconds after the last one (the plant or the link is gone); 0: wait for ever',
+          f'in [0, {MAX_WAIT_S:g}] s', 0.0, MAX_WAIT_S),
 )
 """A controller node's ROS parameters (read-only, validated by rclpy and here)."""
 COMPOSED_PARAMETERS = (
@@ -91,6 +111,7 @@ COMPOSED_PARAMETERS = (
           f'1..{MAX_VEHICLES}', 1, MAX_VEHICLES),
     Param('report_dir', '', 'folder of the reports (uuv_<i>_controller.json); empty: none'),
     Param('slice_dir', '', 'folder of the slices (uuv_<i>_slice.json); empty: cut from scenario'),
+    Param('only', '', "the vehicles of this process, e.g. '1,3'; empty: 1..vehicles"),
 )
 """The parameters of a process of composed controllers (``--composed``)."""
 
@@ -147,6 +168,12 @@ class ControllerNode(Node):
         self.record = bool(v['record'])
         self.ack_samples = self.lockstep or bool(v['acknowledge_samples'])
         self.report_path = v['report']
+        # Ending on its own (a controller on another host: run_fleet --role controllers).
+        self.end_at_s = float(v['end_at_s'])
+        self.start_timeout_s = float(v['start_timeout_s'])
+        self.idle_exit_s = float(v['idle_exit_s'])
+        self.last_sample_wall = time.monotonic()  # the start, until the first sample
+        self.finished = False  # the sample at end_at_s handled
         idx = int(v['vehicle_index'])
         if v['slice']:
             sl = load_slice(v['slice'])
@@ -168,6 +195,9 @@ class ControllerNode(Node):
         self.ctrl = vehicle_step(sl.gains, nominal, sl.saturate,
                                  sample_period_s=sl.sample_period_s)
         self.dt_ns = int(round(sl.sample_period_s * 1e9))
+        # The stamp of the last sample, on the plant's grid (k * dt_ns), if this node ends itself.
+        self.end_at_ns = (int(round(self.end_at_s * 1e9 / self.dt_ns)) * self.dt_ns
+                          if self.end_at_s >= 0 else None)
         self.run_id = run_id()
         self.faults = injected_faults(self.i, self.dt_ns)  # test only: empty in a real run
         # The backstop: each subscription reports every publisher matched (runguard).
@@ -359,6 +389,28 @@ class ControllerNode(Node):
         self.get_logger().error(v.line())
         raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, v.line())
 
+    def check_alone(self) -> None:
+        """
+        Raise NodeFailure if a controller that ends on its own waited too long for a sample.
+
+        Only with ``end_at_s`` (a controller on another host than the plant, which no launcher
+        stops): ``start_timeout_s`` before the first sample (exit 4), ``idle_exit_s`` after it
+        (exit 1), both on the wall clock; 0 disables each.
+        """
+        if self.end_at_ns is None or self.finished:
+            return
+        waited = time.monotonic() - self.last_sample_wall
+        node = f'/{names.vehicle_name(self.i)}/controller'
+        if self.samples == 0 and 0 < self.start_timeout_s < waited:
+            raise NodeFailure(ExitCode.NOT_READY, (
+                f'{node}: no sample within {self.start_timeout_s:g} s of the start: the plant '
+                'never started the mission (is every controller of the fleet running?)'))
+        if self.samples > 0 and 0 < self.idle_exit_s < waited:
+            t = (self.samples - 1) * self.dt_ns * 1e-9
+            raise NodeFailure(ExitCode.FAILURE, (
+                f'{node}: no sample for {self.idle_exit_s:g} s after t = {t:.3f} s: the plant '
+                'or the link to it is gone'))
+
     def _reject(self, what: str, stamp: int, values: str) -> None:
         self.rejected += 1
         self.get_logger().warning(
@@ -374,6 +426,9 @@ class ControllerNode(Node):
             return
         odom = self._odom.pop(stamp)
         a_b = self._accel.pop(stamp) if self.uses_accel else [0.0, 0.0, 0.0]
+        self.last_sample_wall = time.monotonic()
+        if self.end_at_ns is not None and stamp >= self.end_at_ns:
+            self.finished = True
         for d in (self._odom, self._accel):  # drop anything older (real-time mode may skip)
             if d:
                 for s in [s for s in d if s < stamp]:
@@ -498,16 +553,30 @@ class ControllerNode(Node):
         return rep
 
 
+class _MissionOver(Exception):
+    """Every node of the process has handled the mission's last sample (``end_at_s``)."""
+
+
 def _spin(nodes: list[ControllerNode], ex) -> None:
     # The hand-shake runs on the wall clock (before /clock exists), from the spin loop, not a
     # timer.
     # The backstop's check rides on the same hook (runguard: at most once per wall second).
+    over = {'at': None}  # wall clock at which every node had handled the last sample
+
     def hook() -> None:
         for node in nodes:
             node.announce()
             node.check_graph()
+            node.check_alone()
+        if over['at'] is None and all(n.end_at_ns is not None and n.finished for n in nodes):
+            over['at'] = time.monotonic()
+        if over['at'] is not None and time.monotonic() - over['at'] >= END_GRACE_S:
+            raise _MissionOver
 
-    spin_until_shutdown(nodes, 0.1, hook, executor=ex)
+    try:
+        spin_until_shutdown(nodes, 0.1, hook, executor=ex)
+    except _MissionOver:
+        pass
 
 
 def _finish(node: ControllerNode, _code) -> None:
@@ -545,7 +614,14 @@ def composed_main(args=None) -> int:
             probe.destroy_node()
         nodes = []
         slice_dir = v['slice_dir']
-        for i in range(1, n + 1):
+        try:
+            only = [int(x) for x in v['only'].split(',')] if v['only'].strip() else []
+        except ValueError:
+            only = [0]
+        if any(not 1 <= i <= MAX_VEHICLES for i in only):
+            raise ValueError(f"parameter only = {v['only']!r}: allowed vehicle indices joined "
+                             'by commas, e.g. 1,3')
+        for i in only or range(1, n + 1):
             vn = names.vehicle_name(i)
             rep = str(Path(report_dir) / f'{vn}_controller.json') if report_dir else ''
             sl = str(Path(slice_dir) / f'{vn}_slice.json') if slice_dir else ''

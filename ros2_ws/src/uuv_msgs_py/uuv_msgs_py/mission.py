@@ -30,8 +30,11 @@ the paper's 3-vehicle case):
 * ``run``: who ran it (:class:`RunInfo`), written by the launcher into the scenario it
   resolves, so ``/mission/config`` and the bag name their run: {``id``: the run identifier
   (:data:`RUN_ID`), ``git_commit``: the checkout's commit (``-dirty`` with uncommitted
-  changes; ``unknown`` outside a git checkout), ``packages``: {name: version}}. Absent in a
-  scenario file; one given there is validated and replaced by the launcher's.
+  changes; ``unknown`` outside a git checkout), ``packages``: {name: version}, ``launch``:
+  how the plant host started it, what controllers that join from another host must match
+  (:data:`LAUNCH_KEYS`: ``lockstep``, ``record``, ``acknowledge_samples``, ``ack_timeout_s``,
+  ``ready_timeout_s``)}.
+  Absent in a scenario file; one given there is validated and replaced by the launcher's.
 
 Units: SI throughout (m, s, rad, N, N m); frames REP-103 (world ENU, body FLU).
 
@@ -66,6 +69,7 @@ __all__ = [
     'SPath',
     'MissionError',
     'RunInfo',
+    'LAUNCH_KEYS',
     'RUN_ID',
     'load_mission',
     'read_mission_file',
@@ -204,14 +208,48 @@ class RunInfo:
     id: str  # noqa: A003 - the key's name in the document (run.id)
     git_commit: str = 'unknown'
     packages: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    launch: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     def to_dict(self) -> dict[str, Any]:
-        return {'id': self.id, 'git_commit': self.git_commit, 'packages': dict(self.packages)}
+        out = {'id': self.id, 'git_commit': self.git_commit, 'packages': dict(self.packages)}
+        if self.launch:
+            out['launch'] = dict(self.launch)
+        return out
+
+
+LAUNCH_KEYS = {
+    'lockstep': bool,
+    'record': bool,
+    'acknowledge_samples': bool,
+    'ack_timeout_s': float,
+    'ready_timeout_s': float,
+}
+"""``run.launch``: the plant host's launch settings a joining controller must match
+(lockstep or real time, whether a recorder waits for its streams, whether real-time samples
+are acknowledged, the plant's silence and hand-shake timeouts), each with its type."""
+
+
+def _launch_section(launch: Any) -> Mapping[str, Any]:
+    """Return the validated ``run.launch`` section (each key of :data:`LAUNCH_KEYS`, typed)."""
+    check_keys(launch, set(LAUNCH_KEYS), 'run.launch')
+    out: dict[str, Any] = {}
+    for key, kind in LAUNCH_KEYS.items():
+        if key not in launch:
+            continue
+        value = launch[key]
+        where = key_path('run.launch', key)
+        if kind is bool:
+            if not isinstance(value, bool):
+                raise MissionError(f'{where} = {shown(value)}: allowed true or false')
+            out[key] = value
+        else:
+            out[key] = _number(value, where, lambda x: 0 < x <= 86400.0, 'in (0, 86400] s')
+    return MappingProxyType(out)
 
 
 def _run_section(run: Any) -> RunInfo:
     """Return the validated ``run`` section (:class:`RunInfo`)."""
-    check_keys(run, {'id', 'git_commit', 'packages'}, 'run')
+    check_keys(run, {'id', 'git_commit', 'packages', 'launch'}, 'run')
     rid = run.get('id')
     if not (isinstance(rid, str) and len(rid) <= 64 and RUN_ID.fullmatch(rid)):
         raise MissionError(f'run.id = {shown(rid)}: allowed up to 64 letters and digits in '
@@ -230,7 +268,8 @@ def _run_section(run: Any) -> RunInfo:
         if not (isinstance(version, str) and _VERSION.fullmatch(version)):
             raise MissionError(f'{key_path("run.packages", name)} = {shown(version)}: allowed '
                                'a version string')
-    return RunInfo(rid, commit, MappingProxyType(dict(packages)))
+    launch = _launch_section(run['launch']) if 'launch' in run else MappingProxyType({})
+    return RunInfo(rid, commit, MappingProxyType(dict(packages)), launch)
 
 
 @dataclass(frozen=True)

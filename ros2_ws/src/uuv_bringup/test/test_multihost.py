@@ -1,0 +1,212 @@
+"""
+The fleet across hosts (issue 15): ``run_fleet.py --role plant|controllers``, over DDS.
+
+One host first: the plant's part and the controllers (in two processes, one composed) as
+separate launchers in one domain. Then two hosts on this machine: two Linux network
+namespaces joined by a veth pair (uuv_bringup.netns), the plant's side in one, the
+controllers in the other, UDP only (shared memory would bypass the link), discovery through
+ROS_STATIC_PEERS. Each must give the wrench sequence of the same mission on one host, bit
+for bit (lockstep is deterministic), and the second must have sent the streams over the veth.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import re
+import subprocess
+
+from conftest import domain_for, env_with_domain, REPO, run, run_fleet_cmd
+import pytest
+from rosbags.highlevel import AnyReader
+from uuv_bringup import netns
+from uuv_bringup.join_node import choose, Refused
+from uuv_bringup.launcher import parse_args, UsageError
+from uuv_bringup.remote import controller_params
+from uuv_ft_controller.scenario import Scenario
+from uuv_msgs_py.mission import _run_section, MissionError
+
+MISSION = ('--duration', '3')
+ODOM_CDR_MIN_BYTES = 576
+"""An Odometry message holds two 6x6 covariances of doubles: at least 576 bytes on the wire."""
+
+
+def _wrenches(bag: Path):
+    with AnyReader([bag]) as r:
+        conns = [c for c in r.connections if c.topic.endswith('/wrench')]
+        return sorted((c.topic, ts, bytes(raw)) for c, ts, raw in r.messages(connections=conns))
+
+
+@pytest.fixture(scope='module')
+def one_host_wrenches(tmp_path_factory):
+    """Return the wrench sequence of the mission with the whole graph on one host (--role all)."""
+    out = tmp_path_factory.mktemp('all') / 'bag'
+    proc = run(run_fleet_cmd(*MISSION, '--out', str(out), '--quiet'), env_with_domain(
+        domain_for(901)))
+    assert proc.returncode == 0, proc.stderr
+    seq = _wrenches(out)
+    assert len(seq) > 10
+    return seq
+
+
+# --- options and the pure parts ----------------------------------------------------------------
+
+@pytest.mark.parametrize('argv, says', [
+    (['--only', '1'], '--only needs --role controllers'),
+    (['--join', 'x'], '--join needs --role controllers'),
+    (['--role', 'controllers', '--duration', '3'], '--duration: not with --role controllers'),
+    (['--role', 'controllers', '--gain', 'L=5'], '--gain: not with --role controllers'),
+    (['--role', 'controllers', '--real-time'], '--real-time: not with --role controllers'),
+    (['--role', 'controllers', '--join', 'a b'], "--join 'a b': allowed a run identifier"),
+    (['--role', 'controllers', '--only', '0'], 'allowed vehicle indices >= 1'),
+    (['--role', 'controllers', '--only', '1,1'], 'a vehicle is named twice'),
+    (['--role', 'nobody'], "invalid choice: 'nobody'"),
+])
+def test_role_options_are_refused_in_one_line(argv, says):
+    with pytest.raises(UsageError, match=re.escape(says)):
+        parse_args(argv)
+
+
+def test_role_controllers_accepts_its_options():
+    ns = parse_args(['--role', 'controllers', '--only', '3,uuv_1', '--join',
+                     '20261215-101500-3fa2c1d4e5f6', '--join-timeout', '5', '--compose'])
+    assert ns.only == (1, 3) and ns.compose and ns.join_timeout == 5.0
+
+
+def test_role_controllers_needs_the_domain_of_the_run(tmp_path):
+    env = env_with_domain(1)
+    del env['ROS_DOMAIN_ID']
+    proc = run(run_fleet_cmd('--role', 'controllers', '--out', str(tmp_path / 'c')), env)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        'run_fleet: --role controllers: ROS_DOMAIN_ID is unset: allowed the domain of the run '
+        "to join, which the plant host's run_fleet.py printed (ROS_DOMAIN_ID=<n> on its first "
+        'line)']
+
+
+def test_the_join_chooses_one_run():
+    a, b = {'run': {'id': 'a'}}, {'run': {'id': 'b'}}
+    assert choose({}, None) is None
+    assert choose({'a': a}, None) is a
+    assert choose({'a': a, 'b': b}, 'b') is b
+    assert choose({'a': a}, 'b') is None  # another run's config: passed over, still waiting
+    with pytest.raises(Refused, match='2 runs publish /mission/config.*--join ID'):
+        choose({'a': a, 'b': b}, None)
+
+
+def test_the_run_carries_the_launch_settings_joined_controllers_take():
+    run_ = _run_section({'id': 'r1', 'launch': {'lockstep': False, 'record': True,
+                                                'acknowledge_samples': True,
+                                                'ack_timeout_s': 2, 'ready_timeout_s': 30}})
+    sc = Scenario(duration_s=2.0, run=run_)
+    p = controller_params(sc)
+    assert p['lockstep'] is False and p['record'] is True and p['acknowledge_samples'] is True
+    assert p['end_at_s'] == pytest.approx(2.0)  # the last sample's time (K - 1) dt
+    assert p['start_timeout_s'] > 30 and p['idle_exit_s'] > 2 * 2
+    for bad, says in [({'lockstep': 1}, 'run.launch.lockstep = 1: allowed true or false'),
+                      ({'ack_timeout_s': 0}, 'run.launch.ack_timeout_s = 0: allowed in (0'),
+                      ({'speed': 1}, 'run.launch.speed: unknown key')]:
+        with pytest.raises(MissionError, match=re.escape(says)):
+            _run_section({'id': 'r1', 'launch': bad})
+
+
+# --- one host, the roles split ------------------------------------------------------------------
+
+def _start_plant(args, env, out):
+    """Start ``--role plant``; return the process and the run identifier it prints."""
+    proc = subprocess.Popen(run_fleet_cmd('--role', 'plant', *args, '--out', str(out),
+                                          '--quiet'),
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=REPO, start_new_session=True)
+    for line in proc.stdout:
+        m = re.search(r'--role controllers --join ([0-9A-Za-z-]+)$', line)
+        if m:
+            return proc, m.group(1)
+    raise AssertionError(f'the plant printed no join line: {proc.communicate()}')
+
+
+def test_roles_split_on_one_host_give_the_wrenches_of_one_launcher(tmp_path, one_host_wrenches):
+    env = env_with_domain(domain_for(902))
+    plant, rid = _start_plant([*MISSION, '--ready-timeout', '60'], env, tmp_path / 'bag')
+    try:
+        c13 = subprocess.Popen(run_fleet_cmd('--role', 'controllers', '--only', '1,3',
+                                             '--compose', '--join', rid, '--out',
+                                             str(tmp_path / 'c13')),
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, cwd=REPO)
+        c2 = run(run_fleet_cmd('--role', 'controllers', '--only', '2', '--out',
+                               str(tmp_path / 'c2'), '--quiet'), env)
+        out13, err13 = c13.communicate(timeout=120)
+        p_out, p_err = plant.communicate(timeout=120)
+    finally:
+        plant.kill()
+    assert plant.returncode == 0, p_err
+    assert c2.returncode == 0, c2.stderr
+    assert c13.returncode == 0, err13
+    assert f'joined run {rid}' in out13
+    assert re.search(r'uuv_3\s+\d+\s+301\s', out13)  # its table: 301 samples handled
+    for folder, vehicles in (('c13', (1, 3)), ('c2', (2,))):
+        reports = sorted(p.name for p in (tmp_path / folder / 'reports').iterdir())
+        assert reports == [f'uuv_{i}_controller.json' for i in vehicles]
+        for i in vehicles:
+            rep = json.loads((tmp_path / folder / 'reports' / f'uuv_{i}_controller.json')
+                             .read_text())
+            assert rep['run_id'] == rid and rep['samples'] == 301
+    assert _wrenches(tmp_path / 'bag') == one_host_wrenches
+
+
+def test_role_controllers_waits_then_says_nothing_came(tmp_path):
+    env = env_with_domain(domain_for(903))
+    proc = run(run_fleet_cmd('--role', 'controllers', '--join-timeout', '2', '--out',
+                             str(tmp_path / 'c'), '--quiet'), env)
+    assert proc.returncode == 4, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1].startswith(
+        'run_fleet: run_fleet_join: no /mission/config of any run within 2 s (runs seen: none)')
+
+
+# --- two hosts: two network namespaces joined by veth ------------------------------------------
+
+@pytest.fixture
+def pair():
+    why = netns.unavailable()
+    if why is not None:
+        pytest.skip(f'no network namespaces here: {why}')
+    with netns.create_pair() as p:
+        yield p
+
+
+def test_two_namespaces_over_udp_give_the_wrenches_of_one_host(tmp_path, pair,
+                                                               one_host_wrenches):
+    """The plant's side in one namespace, the controllers in the other, only UDP over veth."""
+    domain = domain_for(904)
+    base = env_with_domain(domain)
+    before = [pair.counters(0), pair.counters(1)]
+    plant_env = netns.udp_env(base, pair, 0)
+    plant = subprocess.Popen(
+        [*pair.prefix(0), *run_fleet_cmd('--role', 'plant', *MISSION, '--ready-timeout', '90',
+                                         '--out', str(tmp_path / 'bag'), '--quiet')],
+        env=plant_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    try:
+        rid = None
+        for line in plant.stdout:
+            m = re.search(r'--role controllers --join ([0-9A-Za-z-]+)$', line)
+            if m:
+                rid = m.group(1)
+                break
+        assert rid, plant.communicate()
+        ctl = run([*pair.prefix(1), *run_fleet_cmd('--role', 'controllers', '--join', rid,
+                                                   '--out', str(tmp_path / 'ctl'))],
+                  netns.udp_env(base, pair, 1), timeout=180)
+        p_out, p_err = plant.communicate(timeout=120)
+    finally:
+        plant.kill()
+    assert ctl.returncode == 0, ctl.stdout + ctl.stderr
+    assert plant.returncode == 0, p_err
+    after = [pair.counters(0), pair.counters(1)]
+    # The odometry of every sample of every vehicle crossed to the controllers' side.
+    grew = after[1]['rx_bytes'] - before[1]['rx_bytes']
+    assert grew >= 3 * 301 * ODOM_CDR_MIN_BYTES, (before, after)
+    assert after[0]['rx_bytes'] > before[0]['rx_bytes']  # and the wrenches and acks came back
+    assert _wrenches(tmp_path / 'bag') == one_host_wrenches
+    plant_report = json.loads((tmp_path / 'bag' / 'reports' / 'plant.json').read_text())
+    assert plant_report['dead_controllers'] == []

@@ -1,0 +1,61 @@
+"""
+The run folder: what a run writes, and when an existing one may be replaced.
+
+A run's folder holds its bag (``metadata.yaml`` and ``.mcap`` files; none on a controllers'
+host, ``run_fleet.py --role controllers``), ``scenario.json``, ``logs/``, ``reports/`` and
+``slices/``. An existing folder is refused unless ``--overwrite`` is given and the folder holds
+nothing but that (:func:`is_run_folder`), so a mistyped ``--out`` never deletes a user's files.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .cli import UsageError
+
+__all__ = ['check_out', 'is_run_folder', 'load_json', 'write_json']
+
+
+def check_out(out: Path, overwrite: bool) -> None:
+    """Refuse (UsageError) a run folder that exists, unless ``overwrite`` and it is a run's."""
+    if out.exists() and not overwrite:
+        what = (
+            'holds a bag'
+            if (out / 'metadata.yaml').exists() or list(out.glob('*.mcap'))
+            else 'exists'
+        )
+        raise UsageError(f'--out {str(out)!r}: folder {what}; choose another or pass --overwrite')
+    if out.exists() and not out.is_dir():
+        raise UsageError(f'--out {str(out)!r}: is a file; allowed a folder path')
+    if out.exists() and overwrite and not is_run_folder(out):
+        raise UsageError(
+            f'--out {str(out)!r}: --overwrite replaces only a folder this launcher wrote (a '
+            'bag with metadata.yaml or .mcap files, reports/ and scenario.json); this one is '
+            'not: choose another --out'
+        )
+
+
+def is_run_folder(folder: Path) -> bool:
+    """Return True if ``folder`` holds nothing but what a run writes (safe to replace)."""
+    allowed = {'metadata.yaml', 'scenario.json', 'logs', 'reports', 'slices'}
+    names = [p.name for p in folder.iterdir()]
+    is_bag = 'metadata.yaml' in names or any(n.endswith('.mcap') for n in names)
+    return (is_bag or 'reports' in names) and all(
+        n in allowed or n.endswith('.mcap') for n in names)
+
+
+def write_json(path: Path, obj) -> None:
+    """Write ``obj`` as JSON to ``path``; an OSError names the file (a full disk's does not)."""
+    try:
+        path.write_text(json.dumps(obj, indent=1))
+    except OSError as err:
+        raise OSError(err.errno, err.strerror, str(path)) from None
+
+
+def load_json(path: Path) -> dict | None:
+    """Return the JSON document in ``path``, or None if it cannot be read or parsed."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
