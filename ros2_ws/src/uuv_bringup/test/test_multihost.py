@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 import re
 import subprocess
+import sys
 
 from conftest import domain_for, env_with_domain, REPO, run, run_fleet_cmd
 import pytest
@@ -119,7 +120,7 @@ def _start_plant(args, env, out):
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=REPO, start_new_session=True)
     for line in proc.stdout:
-        m = re.search(r'--role controllers --join ([0-9A-Za-z-]+)$', line)
+        m = netns.JOIN_LINE.search(line)
         if m:
             return proc, m.group(1)
     raise AssertionError(f'the plant printed no join line: {proc.communicate()}')
@@ -178,35 +179,32 @@ def pair():
 def test_two_namespaces_over_udp_give_the_wrenches_of_one_host(tmp_path, pair,
                                                                one_host_wrenches):
     """The plant's side in one namespace, the controllers in the other, only UDP over veth."""
-    domain = domain_for(904)
-    base = env_with_domain(domain)
-    before = [pair.counters(0), pair.counters(1)]
-    plant_env = netns.udp_env(base, pair, 0)
-    plant = subprocess.Popen(
-        [*pair.prefix(0), *run_fleet_cmd('--role', 'plant', *MISSION, '--ready-timeout', '90',
-                                         '--out', str(tmp_path / 'bag'), '--quiet')],
-        env=plant_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
-    try:
-        rid = None
-        for line in plant.stdout:
-            m = re.search(r'--role controllers --join ([0-9A-Za-z-]+)$', line)
-            if m:
-                rid = m.group(1)
-                break
-        assert rid, plant.communicate()
-        ctl = run([*pair.prefix(1), *run_fleet_cmd('--role', 'controllers', '--join', rid,
-                                                   '--out', str(tmp_path / 'ctl'))],
-                  netns.udp_env(base, pair, 1), timeout=180)
-        p_out, p_err = plant.communicate(timeout=120)
-    finally:
-        plant.kill()
-    assert ctl.returncode == 0, ctl.stdout + ctl.stderr
-    assert plant.returncode == 0, p_err
-    after = [pair.counters(0), pair.counters(1)]
+    got = netns.run_split([*MISSION, '--ready-timeout', '90'], tmp_path,
+                          env_with_domain(domain_for(904)), pair)
+    assert got.run_id, got.plant.stdout + got.plant.stderr
+    assert got.controllers.returncode == 0, got.controllers.stdout + got.controllers.stderr
+    assert got.plant.returncode == 0, got.plant.stderr
+    assert f'joined run {got.run_id}' in got.controllers.stdout
+    before, after = got.counters_before, got.counters_after
     # The odometry of every sample of every vehicle crossed to the controllers' side.
-    grew = after[1]['rx_bytes'] - before[1]['rx_bytes']
-    assert grew >= 3 * 301 * ODOM_CDR_MIN_BYTES, (before, after)
+    assert after[1]['rx_bytes'] - before[1]['rx_bytes'] >= 3 * 301 * ODOM_CDR_MIN_BYTES, (
+        before, after)
     assert after[0]['rx_bytes'] > before[0]['rx_bytes']  # and the wrenches and acks came back
-    assert _wrenches(tmp_path / 'bag') == one_host_wrenches
-    plant_report = json.loads((tmp_path / 'bag' / 'reports' / 'plant.json').read_text())
+    assert _wrenches(tmp_path / 'plant') == one_host_wrenches
+    plant_report = json.loads((tmp_path / 'plant' / 'reports' / 'plant.json').read_text())
     assert plant_report['dead_controllers'] == []
+
+
+def test_bench_multi_host_section_quick(tmp_path):
+    """The bench's RTF across hosts runs each variant and prints them (figures not asserted)."""
+    out = tmp_path / 'bench.json'
+    proc = run([sys.executable, str(REPO / 'scripts' / 'bench.py'), '--quick', '--only',
+                'multi_host', '--json', str(out)], env_with_domain(domain_for(905)), timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    res = json.loads(out.read_text())['multi_host']
+    got = {v['key']: v['rtf_median'] for v in res['variants']}
+    assert got['one_host'] > 0 and got['one_host_udp'] > 0
+    if res['two_namespaces_skipped'] is None:
+        assert got['two_namespaces'] > 0
+    assert 'lockstep across hosts, N = 3' in proc.stdout
+    assert 'an upper bound' in proc.stdout or 'can only be lower' in proc.stdout

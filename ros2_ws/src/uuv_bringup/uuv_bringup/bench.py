@@ -44,6 +44,14 @@ Benchmarks of the fleet simulator, measured in one run and printed as one table.
    (uuv_bringup.viewer_client) subscribed to every channel shows what watching costs.
    Not in the ``--quick`` default; ``--quick --only viewer`` runs it once each, 2 s.
 
+10. ``multi_host``: lockstep across hosts (docs/multi-host.md). The 3-vehicle mission with
+    one launcher (shared memory as Fast DDS picks it), with one launcher and UDP only, and
+    split: ``--role plant`` in one network namespace and ``--role controllers`` in another,
+    joined by veth, UDP only (uuv_bringup.netns; skipped, saying why, without root). Median
+    RTF of ``repeats`` interleaved runs each. The veth adds no latency, so the split figure is
+    an upper bound for two computers. Not in the ``--quick`` default (``--quick --only
+    multi_host``: once each, 2 s).
+
 ``--only SECTION`` (repeatable) runs only those sections, e.g.
 ``python scripts/bench.py --only real_time`` for the real-time figures.
 ``--quick``: 2 s graph runs for N = 3 (default) and N = 10 (composed) only, a
@@ -99,6 +107,7 @@ FULL = {
     'mission_length': (None, 3600.0, 100800.0),  # the whole path (154.2 s), 1 h, 28 h
     'soak_s': 3600.0,  # a 1 h lockstep mission, memory sampled every simulated minute
     'viewer': (3, 20.0, 3),  # (vehicles, simulated s, repeats of each variant)
+    'multi_host': (3, 20.0, 3),  # (vehicles, simulated s, repeats of each variant)
 }
 QUICK = {
     'graph': [(3, 2.0), (10, 2.0)],
@@ -111,9 +120,10 @@ QUICK = {
     'mission_length': (None, 100800.0),
     'soak_s': 125.0,
     'viewer': (3, 2.0, 1),  # only with --only viewer
+    'multi_host': (3, 2.0, 1),  # only with --only multi_host
 }
 SECTIONS = ('graph', 'step_cost_us', 'trigger', 'batch', 'dds_round_trip', 'real_time',
-            'mission_length', 'soak', 'viewer')
+            'mission_length', 'soak', 'viewer', 'multi_host')
 START_UP_TARGET_S = 5.0
 """Launcher start to "mission started", whatever the mission's length (issue 13)."""
 SOAK_GROWTH_TARGET = 0.05
@@ -587,6 +597,92 @@ def _viewer_run(n: int, duration_s: float, out: Path, view: bool, client: bool =
     return row
 
 
+MULTI_HOST_VARIANTS = (
+    ('one_host', 'one host, one launcher (shared memory and UDP, as Fast DDS picks)'),
+    ('one_host_udp', 'one host, one launcher, UDP only (FASTDDS_BUILTIN_TRANSPORTS=UDPv4)'),
+    ('two_namespaces', 'plant and controllers in two network namespaces over veth, UDP only'),
+)
+
+
+def _plant_rtf(folder: Path) -> float | None:
+    """Return the real-time factor the plant reported in ``folder`` (None: no report)."""
+    try:
+        rep = json.loads((folder / 'reports' / 'plant.json').read_text())
+        return round(rep['sim_time_s'] / max(rep['mission_wall_s'], 1e-9), 3)
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def run_multi_host(n: int, duration_s: float, repeats: int, workdir: Path) -> dict:
+    """
+    Lockstep across hosts: the RTF on one host against the plant and controllers split.
+
+    Split into two network namespaces joined by veth (uuv_bringup.netns), UDP only: the
+    figure is an upper bound for two computers, since the veth adds no latency (no tc netem
+    here). Each variant runs ``repeats`` times, interleaved; the median is reported.
+    """
+    from . import netns  # noqa: PLC0415 - only this section needs it
+    mission = ['--vehicles', str(n), '--duration', f'{duration_s:g}']
+    why = netns.unavailable()
+    rows: dict[str, list] = {key: [] for key, _ in MULTI_HOST_VARIANTS}
+    errors: list[str] = []
+    for k in range(repeats):
+        for key, _ in MULTI_HOST_VARIANTS:
+            if key == 'two_namespaces' and why is not None:
+                continue
+            print(f'bench: multi-host {key} N={n} {duration_s:g} s ({k + 1}/{repeats}) ...',
+                  file=sys.stderr, flush=True)
+            out = workdir / f'mh_{key}_{k}'
+            env = dict(os.environ)
+            if key == 'one_host':
+                proc = subprocess.run(_fleet_cmd(n, duration_s, out, ['--quiet']), env=env,
+                                      capture_output=True, text=True, cwd=REPO)
+                code, folder = proc.returncode, out
+            elif key == 'one_host_udp':
+                env['FASTDDS_BUILTIN_TRANSPORTS'] = 'UDPv4'
+                proc = subprocess.run(_fleet_cmd(n, duration_s, out, ['--quiet']), env=env,
+                                      capture_output=True, text=True, cwd=REPO)
+                code, folder = proc.returncode, out
+            else:
+                if 'ROS_DOMAIN_ID' not in env:  # both sides must know it: one picked here
+                    from .rosenv import pick_domain_id  # noqa: PLC0415
+                    env['ROS_DOMAIN_ID'] = str(pick_domain_id())
+                with netns.create_pair() as pair:
+                    got = netns.run_split(mission, out, env, pair)
+                proc = got.plant
+                code = got.plant.returncode or (got.controllers.returncode
+                                                if got.controllers else 1)
+                folder = out / 'plant'
+            rtf = _plant_rtf(folder) if code == 0 else None
+            if rtf is None:
+                errors.append(f'{key}: status {code}: {proc.stderr.strip()[-300:]}')
+            rows[key].append(rtf)
+            shutil.rmtree(out, ignore_errors=True)
+    res: dict = {'vehicles': n, 'simulated_s': duration_s, 'repeats': repeats,
+                 'two_namespaces_skipped': why, 'variants': []}
+    for key, text in MULTI_HOST_VARIANTS:
+        got_rtf = [r for r in rows[key] if r is not None]
+        res['variants'].append({'key': key, 'what': text, 'rtf_runs': rows[key],
+                                'rtf_median': statistics.median(got_rtf) if got_rtf else None})
+    if errors:
+        res['error'] = '\n'.join(errors)
+    return res
+
+
+def _print_multi_host(res: dict) -> None:
+    m = res['multi_host']
+    print(f'\nlockstep across hosts, N = {m["vehicles"]}, {m["simulated_s"]:g} s simulated, '
+          f'median of {m["repeats"]} (RTF: simulated / wall s, from the plant report)')
+    for v in m['variants']:
+        rtf = '-' if v['rtf_median'] is None else f'{v["rtf_median"]:.2f}'
+        print(f'  {v["what"]:76} RTF {rtf:>6}  runs {v["rtf_runs"]}')
+    if m['two_namespaces_skipped']:
+        print(f'  two namespaces skipped: {m["two_namespaces_skipped"]}')
+    print('  the veth adds no latency: across two computers the RTF can only be lower')
+    if m.get('error'):
+        print(f'  errors: {m["error"]}')
+
+
 def run_viewer(n: int, duration_s: float, repeats: int, workdir: Path) -> dict:
     """RTF with --view and no client against without it (interleaved runs), and with a client."""
     res: dict = {'vehicles': n, 'simulated_s': duration_s, 'repeats': repeats,
@@ -1044,7 +1140,7 @@ def print_table(res: dict) -> None:
     printers = {'graph': _print_graph, 'step_cost_us': _print_steps, 'trigger': _print_trigger,
                 'batch': _print_batch, 'dds_round_trip': _print_dds,
                 'real_time': _print_real_time, 'mission_length': _print_mission_length,
-                'soak': _print_soak, 'viewer': _print_viewer}
+                'soak': _print_soak, 'viewer': _print_viewer, 'multi_host': _print_multi_host}
     for key, show in printers.items():  # the sections measured, in the table's order
         if key in res:
             show(res)
@@ -1359,6 +1455,8 @@ def main(argv: list[str] | None = None) -> int:
                 res['mission_length'].append(run_mission_length(dur, work))
         if 'viewer' in only and (not ns.quick or ns.only):  # not in the --quick default
             res['viewer'] = run_viewer(*cfg['viewer'], work)
+        if 'multi_host' in only and (not ns.quick or ns.only):  # not in the --quick default
+            res['multi_host'] = run_multi_host(*cfg['multi_host'], work)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     res['machine']['loadavg_end'] = _loadavg()
@@ -1372,6 +1470,7 @@ def main(argv: list[str] | None = None) -> int:
     failed += [r for r in res.get('mission_length', []) if 'error' in r]
     failed += [res['soak']] if 'error' in res.get('soak', {}) else []
     failed += [res['viewer']] if 'error' in res.get('viewer', {}) else []
+    failed += [res['multi_host']] if 'error' in res.get('multi_host', {}) else []
     return (
         1
         if failed or 'error' in res.get('batch', {}) or 'error' in res.get('dds_round_trip', {})

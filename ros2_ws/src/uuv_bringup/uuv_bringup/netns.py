@@ -19,10 +19,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 import json
 import os
+from pathlib import Path
+import re
 import shutil
 import subprocess
+import sys
 
-__all__ = ['NetnsPair', 'NetnsUnavailable', 'create_pair', 'unavailable', 'udp_env']
+from .paths import REPO
+
+__all__ = ['NetnsPair', 'NetnsUnavailable', 'create_pair', 'unavailable', 'udp_env', 'run_split',
+           'SplitRun', 'JOIN_LINE']
 
 SUBNET = '10.213.{k}.{host}'
 """Addresses of the pair (/24); each pair lives in namespaces of its own, so pairs never clash."""
@@ -114,3 +120,57 @@ def udp_env(env: dict[str, str], pair: NetnsPair, side: int) -> dict[str, str]:
     """
     return dict(env, FASTDDS_BUILTIN_TRANSPORTS='UDPv4', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                 ROS_STATIC_PEERS=pair.addr[1 - side])
+
+
+@dataclass
+class SplitRun:
+    """What a mission split across two launchers gave (:func:`run_split`)."""
+
+    run_id: str | None
+    plant: subprocess.CompletedProcess
+    controllers: subprocess.CompletedProcess | None
+    counters_before: list[dict[str, int]]
+    counters_after: list[dict[str, int]]
+
+
+JOIN_LINE = re.compile(r'--role controllers --join ([0-9A-Za-z-]+)$')
+"""The plant host's line that names the run to join (uuv_bringup.remote.join_hint)."""
+
+
+def run_split(mission: list[str], out: Path, env: dict[str, str], pair: NetnsPair | None = None,
+              timeout: float = 300.0) -> SplitRun:
+    """
+    Run a mission with ``--role plant`` and ``--role controllers --join``, then return it.
+
+    ``pair``: the plant's launcher in its first namespace, the controllers' in its second,
+    each with :func:`udp_env`; None: both on this host with ``env`` as it is. The plant's
+    folder is ``out / 'plant'``, the controllers' ``out / 'controllers'``.
+    """
+    fleet = [sys.executable, str(REPO / 'scripts' / 'run_fleet.py')]
+    where = (lambda side: pair.prefix(side)) if pair else (lambda side: [])
+    envs = [udp_env(env, pair, 0), udp_env(env, pair, 1)] if pair else [env, env]
+    before = [pair.counters(0), pair.counters(1)] if pair else []
+    plant = subprocess.Popen(
+        [*where(0), *fleet, '--role', 'plant', *mission, '--out', str(out / 'plant'), '--quiet'],
+        env=envs[0], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    said: list[str] = []
+    rid = None
+    ctl = None
+    try:
+        for line in plant.stdout:
+            said.append(line)
+            m = JOIN_LINE.search(line)
+            if m:
+                rid = m.group(1)
+                break
+        if rid is not None:
+            ctl = subprocess.run(
+                [*where(1), *fleet, '--role', 'controllers', '--join', rid, '--out',
+                 str(out / 'controllers')],
+                env=envs[1], capture_output=True, text=True, timeout=timeout, cwd=REPO)
+        rest, err = plant.communicate(timeout=timeout)
+    finally:
+        plant.kill()
+    after = [pair.counters(0), pair.counters(1)] if pair else []
+    done = subprocess.CompletedProcess(plant.args, plant.returncode, ''.join(said) + rest, err)
+    return SplitRun(rid, done, ctl, before, after)
