@@ -156,6 +156,21 @@ def test_roles_split_on_one_host_give_the_wrenches_of_one_launcher(tmp_path, one
     assert _wrenches(tmp_path / 'bag') == one_host_wrenches
 
 
+def test_a_real_time_run_split_ends_on_both_sides(tmp_path):
+    """Real time across launchers: the joined controllers take the plant's mode and end."""
+    got = netns.run_split(['--real-time', '--duration', '2', '--ready-timeout', '60'], tmp_path,
+                          env_with_domain(domain_for(906)))
+    assert got.plant.returncode == 0, got.plant.stderr
+    assert got.controllers.returncode == 0, got.controllers.stderr
+    assert '(scenario \'paper\', 3 vehicles, real time)' in got.controllers.stdout
+    plant = json.loads((tmp_path / 'plant' / 'reports' / 'plant.json').read_text())
+    assert plant['dead_controllers'] == [] and plant['worst_lag_s'] is not None
+    for i in (1, 2, 3):
+        rep = json.loads((tmp_path / 'controllers' / 'reports' / f'uuv_{i}_controller.json')
+                         .read_text())
+        assert rep['run_id'] == got.run_id and rep['samples'] > 0
+
+
 def test_role_controllers_waits_then_says_nothing_came(tmp_path):
     env = env_with_domain(domain_for(903))
     proc = run(run_fleet_cmd('--role', 'controllers', '--join-timeout', '2', '--out',
