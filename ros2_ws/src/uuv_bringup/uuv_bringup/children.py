@@ -19,7 +19,7 @@ import time
 
 from uuv_msgs_py.lifecycle import parse_status
 
-__all__ = ['Child', 'stop', 'STOP_TIMEOUT_S', 'END_STOP_TIMEOUT_S', 'TAIL_LINES']
+__all__ = ['Child', 'stop', 'reap', 'STOP_TIMEOUT_S', 'END_STOP_TIMEOUT_S', 'TAIL_LINES']
 
 STOP_TIMEOUT_S = 2.0
 """Each stop phase (nodes, then recorder) waits this long before SIGKILL: all gone within 5 s."""
@@ -167,3 +167,13 @@ def stop(children: list[Child], timeout: float = STOP_TIMEOUT_S) -> None:
     deadline = time.monotonic() + timeout
     for c in children:
         c.wait(max(0.1, deadline - time.monotonic()))
+
+
+def reap(children: list[Child]) -> None:
+    """Kill what still runs of ``children``, read the rest of their output, close their logs."""
+    for c in children:
+        if c.poll() is None:
+            c.proc.kill()
+            c.proc.wait()
+        c.finish_output()
+        c.log.close()

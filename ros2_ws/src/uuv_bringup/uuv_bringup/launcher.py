@@ -52,7 +52,7 @@ from uuv_msgs_py.runguard import RUN_ID_ENV
 from uuv_msgs_py.schema import shown
 
 from . import remote, runinfo, viewer_core
-from .children import Child, END_STOP_TIMEOUT_S, stop
+from .children import Child, END_STOP_TIMEOUT_S, reap, stop
 from .cli import port_number as _port_number
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
@@ -60,7 +60,7 @@ from .cli import UsageError
 from .cli import vehicle_list as _vehicle_list
 from .paths import DEFAULT_SCENARIO, REPO
 from .rosenv import claim_domain, DomainBusy, MAX_DOMAIN_ID, ros_environment
-from .runfolder import check_out, load_json, write_json
+from .runfolder import check_out, load_json, move_into, write_json
 
 __all__ = ['main', 'parse_args', 'resolve', 'check_out', 'UsageError', 'REPO', 'DEFAULT_SCENARIO',
            'MAX_DOMAIN_ID']
@@ -496,22 +496,10 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
     finally:
         if viewer is not None:
             stop([viewer])
-        for c in children:
-            if c.poll() is None:
-                c.proc.kill()
-                c.proc.wait()
-            c.finish_output()
-            c.log.close()
+        reap(children)
         for s, h in old.items():
             signal.signal(s, h)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-            for item in work.iterdir():
-                shutil.move(str(item), str(out / item.name))
-            work.rmdir()
-        except OSError as err:  # renames need no space; this is for another disk or worse
-            print(f'run_fleet: the logs and reports stay in {work}: {write_failure(err)}',
-                  file=sys.stderr)
+        move_into(work, out)
 
 
 def _prepare(work: Path, sc: Scenario) -> tuple[Path, Path]:

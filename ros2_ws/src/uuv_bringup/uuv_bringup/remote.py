@@ -47,10 +47,10 @@ from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, write_failure
 from uuv_msgs_py.runguard import RUN_ID_ENV
 
 from . import runinfo
-from .children import Child, END_STOP_TIMEOUT_S, stop
+from .children import Child, END_STOP_TIMEOUT_S, reap, stop
 from .cli import UsageError
 from .rosenv import MAX_DOMAIN_ID, ros_environment
-from .runfolder import check_out, load_json, write_json
+from .runfolder import check_out, load_json, move_into, write_json
 
 __all__ = ['run_controllers', 'join_hint', 'controller_params', 'DEFAULT_JOIN_TIMEOUT_S',
            'START_MARGIN_S', 'IDLE_MARGIN_S']
@@ -197,24 +197,12 @@ def run_controllers(ns: argparse.Namespace) -> int:
               'with free space', file=sys.stderr)
         return ExitCode.DISK_FULL
     finally:
-        for c in children:
-            if c.poll() is None:
-                c.proc.kill()
-                c.proc.wait()
-            c.finish_output()
-            c.log.close()
+        reap(children)
         for s, h in old.items():
             signal.signal(s, h)
-        try:
-            if ns.overwrite and out.exists():
-                shutil.rmtree(out)
-            out.mkdir(parents=True, exist_ok=True)
-            for item in work.iterdir():
-                shutil.move(str(item), str(out / item.name))
-            work.rmdir()
-        except OSError as err:
-            print(f'run_fleet: the logs and reports stay in {work}: {write_failure(err)}',
-                  file=sys.stderr)
+        if ns.overwrite and out.exists():  # checked at the start: a run folder
+            shutil.rmtree(out, ignore_errors=True)
+        move_into(work, out)
 
 
 def _commit_of(work: Path) -> str:

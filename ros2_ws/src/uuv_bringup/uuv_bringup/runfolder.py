@@ -11,10 +11,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+import shutil
+import sys
+
+from uuv_msgs_py.lifecycle import write_failure
 
 from .cli import UsageError
 
-__all__ = ['check_out', 'is_run_folder', 'load_json', 'write_json']
+__all__ = ['check_out', 'is_run_folder', 'load_json', 'move_into', 'write_json']
 
 
 def check_out(out: Path, overwrite: bool) -> None:
@@ -59,3 +63,20 @@ def load_json(path: Path) -> dict | None:
         return json.loads(path.read_text())
     except (OSError, ValueError):
         return None
+
+
+def move_into(work: Path, out: Path) -> None:
+    """
+    Move what a run wrote in its work folder ``work`` into its run folder ``out``.
+
+    Renames need no space; a failure (another disk, or worse) is one line on stderr, and the
+    files stay in ``work``.
+    """
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for item in work.iterdir():
+            shutil.move(str(item), str(out / item.name))
+        work.rmdir()
+    except OSError as err:
+        print(f'run_fleet: the logs and reports stay in {work}: {write_failure(err)}',
+              file=sys.stderr)
