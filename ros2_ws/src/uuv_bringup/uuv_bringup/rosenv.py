@@ -1,7 +1,8 @@
 """
 Environment for every process the project starts: DDS stays on this machine, runs never mix.
 
-* ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless the user set it;
+* ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless the user set it (another host is
+  reached only through the user's ``ROS_STATIC_PEERS``, passed on as it is: docs/multi-host.md);
 * a ``ROS_DOMAIN_ID`` of its own per run: a run *claims* its domain before anything
   publishes (:func:`claim_domain`): an exclusive ``flock`` on a file named after the domain
   in :data:`LOCK_DIR`, held by the launcher for the whole run and released by the kernel
