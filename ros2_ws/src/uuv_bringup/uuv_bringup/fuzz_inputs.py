@@ -529,8 +529,18 @@ OPTIONS: dict[str, Any] = {
     '--gain': _GAIN_TEXT,
     '--overwrite': None, '--real-time': None, '--compose': None, '--no-record': None,
     '--quiet': None, '--frobnicate': None, '-x': None, 'positional': None, '--vehicle': None,
+    '--role': st.one_of(st.sampled_from(['all', 'plant', 'controllers', 'Plant', '']),
+                        st.text(max_size=8)),
+    '--only': st.one_of(st.sampled_from(['1', '1,3', 'uuv_2', '0', '1,1', ',', '3,,4',
+                                         '9' * 50, '-1']), st.text(max_size=8)),
+    '--join': st.one_of(st.sampled_from(['20261215-101500-3fa2c1d4e5f6', 'a b', '', '-x',
+                                         'r' * 80]), st.text(max_size=12)),
+    '--join-timeout': _number_text(),
+    '--ready-timeout': _number_text(),
 }
-"""run_fleet's options (and a few it does not have), each with its values (None: a flag)."""
+"""run_fleet's options (and a few it does not have), each with its values (None: a flag).
+In-process only: the end-to-end runs (:data:`RUN_FLAGS`) leave out ``--role``, whose plant waits
+for controllers that never come and whose controllers wait for a run that never starts."""
 
 
 @dataclass
@@ -603,6 +613,8 @@ def predict(argv: list[str]) -> tuple[str, Any]:
 
     try:
         ns = parse_args(argv)
+        if ns.role == 'controllers':  # reads no scenario: it joins a run (uuv_bringup.remote)
+            return 'joins', (None, ns)
         sc, _ = resolve(ns)
     except (UsageError, MissionError) as err:
         return 'refused', f'run_fleet: {err}'
@@ -624,6 +636,8 @@ def check_options(opts: Options, tally: Tally | None = None) -> str:
         if outcome == 'refused':
             paths = [a for a in argv if a.startswith(tmp)]  # --out and --scenario
             _one_line(what, opts.describe(), sum(len(a) for a in paths))
+        elif outcome == 'joins':
+            pass  # parsed; what it joins is the plant host's, checked there
         else:
             try:
                 check_runnable(what[0], opts.describe())
