@@ -15,7 +15,7 @@ import subprocess
 import sys
 import time
 
-from conftest import env_with_domain, REPO, run, run_fleet_cmd
+from conftest import COMPOSE_RUN, env_with_domain, REPO, run, run_fleet_cmd
 from conftest import mission_started as _mission_started
 from conftest import start_fleet as _start
 from conftest import wait_for as _wait_for
@@ -49,15 +49,13 @@ def _sequences(bag: Path) -> dict[str, list]:
     """
     Return topic -> [(bag time, bytes)] of a bag, the mission config without its run.
 
-    /parameter_events is left out: the nodes' parameter declarations at start-up race with
-    the recorder's subscription (wall clock, not the lockstep sample sequence), so whether the
-    bag holds them differs from run to run.
+    /parameter_events included: the recorder drops the nodes' parameter declarations at
+    start-up (they race with its subscription, on the wall clock) and writes only changes,
+    of which these runs have none.
     """
     raw = read_bag(bag)
     out = {}
     for topic, msgs in raw.data.items():
-        if topic == '/parameter_events':
-            continue
         seq = list(zip(raw.times[topic], msgs))
         if topic == names.CONFIG_TOPIC:
             seq = [(t, comparable_config(json.loads(string_from_cdr(m)))) for t, m in seq]
@@ -170,17 +168,17 @@ def test_a_domain_held_by_a_run_of_this_machine_is_refused_at_once(tmp_path, mon
 
 
 def test_two_runs_in_one_user_set_domain_never_both_succeed_with_mixed_data(
-        tmp_path, worker_domain):
+        tmp_path, worker_domain, shared_run):
     """
     Two launchers in one domain with lock folders of their own: the lock cannot see the other.
 
     Each is to the other what a run on another machine is. Whatever the timing, they may not
     both end with status 0; a run that does end with 0 has the bag of the same mission run
     alone, and one that does not ends with status 6, one line, and a bag marked suspect.
+    The run alone is the session's run of conftest.COMPOSE_RUN (test_modes.py reads it too).
     """
-    args = ['--duration', '3', '--compose', '--quiet']
-    alone = tmp_path / 'alone'
-    proc = run(run_fleet_cmd(*args, '--out', str(alone)), env_with_domain(worker_domain))
+    args = list(COMPOSE_RUN)
+    proc, alone = shared_run(*COMPOSE_RUN)
     assert proc.returncode == 0, proc.stderr
     expected = _sequences(alone)
     procs = []
@@ -215,6 +213,9 @@ def test_ten_concurrent_runs_in_picked_domains_each_give_the_bag_of_the_run_alon
     assert proc.returncode == 0, proc.stderr
     expected = _sequences(alone)
     assert len(expected[names.vehicle_topic(3, names.ODOM)]) == 51
+    # No parameter was set: /parameter_events has nothing to record (the declarations at start
+    # are dropped), so a run's bag that held one would differ from this one.
+    assert '/parameter_events' not in expected
     t0 = time.monotonic()
     procs = [subprocess.Popen(run_fleet_cmd(*args, '--out', str(tmp_path / f'r{k}')), env=env,
                               cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -3,6 +3,9 @@ Gains as ROS parameters: changed while the fleet runs, recorded, marked by the a
 
 * A synthetic bag (no ROS): the analysis reads /parameter_events, lists each change, notes it
   and draws it in the trigger figure; the declarations of a node's start are not changes.
+* The recorder's filter (bytes from rosbags, read by rclpy): it writes the events that change
+  or delete a parameter and drops the declarations (they race with its subscription, so bags
+  would differ run to run).
 * The graph (test_raising_L_mid_run_...): run_fleet.py on the paper scenario, then
   ``scripts/set_param.py /uuv_1/controller gains.L 100`` while it runs, with refused values
   and an absent node around it; the effect on the event rate, the threshold_L of the trigger
@@ -34,9 +37,11 @@ import time
 from conftest import REPO, run_fleet_cmd
 import matplotlib.axes
 import numpy as np
+import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 from uuv_bringup import analysis, bag_io, figures
+from uuv_bringup.recorder_node import parameter_event_is_change
 from uuv_msgs_py import cdr
 
 TS = get_typestore(Stores.ROS2_JAZZY)
@@ -51,8 +56,17 @@ FACTOR = 1.10
 
 def _value(v) -> object:
     kinds = {bool: (1, 'bool_value'), int: (2, 'integer_value'), float: (3, 'double_value'),
-             str: (4, 'string_value')}
-    kind, field = kinds[type(v)]
+             str: (4, 'string_value'), bytes: (5, 'byte_array_value')}
+    arrays = {bool: (6, 'bool_array_value', bool), int: (7, 'integer_array_value', np.int64),
+              float: (8, 'double_array_value', np.float64), str: (9, 'string_array_value', None)}
+    if isinstance(v, list):  # an array parameter (one element type; empty: an integer array)
+        kind, field, dtype = arrays[type(v[0]) if v else int]
+        v = list(v) if dtype is None else np.array(v, dtype)
+    elif isinstance(v, bytes):
+        kind, field = kinds[bytes]
+        v = np.frombuffer(v, np.uint8)
+    else:
+        kind, field = kinds[type(v)]
     kw = {'type': kind, 'bool_value': False, 'integer_value': 0, 'double_value': 0.0,
           'string_value': '', 'byte_array_value': np.zeros(0, np.uint8),
           'bool_array_value': np.zeros(0, bool), 'integer_array_value': np.zeros(0, np.int64),
@@ -61,13 +75,13 @@ def _value(v) -> object:
     return T['rcl_interfaces/msg/ParameterValue'](**kw)
 
 
-def _event(node: str, new=(), changed=(), wall_s: int = 1_797_000_000):
+def _event(node: str, new=(), changed=(), deleted=(), wall_s: int = 1_797_000_000):
     P = T['rcl_interfaces/msg/Parameter']
     msg = T['rcl_interfaces/msg/ParameterEvent'](
         stamp=T['builtin_interfaces/msg/Time'](sec=wall_s, nanosec=0), node=node,
         new_parameters=[P(name=n, value=_value(v)) for n, v in new],
         changed_parameters=[P(name=n, value=_value(v)) for n, v in changed],
-        deleted_parameters=[])
+        deleted_parameters=[P(name=n, value=_value(v)) for n, v in deleted])
     return TS.serialize_cdr(msg, 'rcl_interfaces/msg/ParameterEvent')
 
 
@@ -122,6 +136,35 @@ def test_the_analysis_lists_notes_and_draws_each_parameter_change(tmp_path, monk
     assert sorted(drawn, key=lambda d: (d[0], d[1] is None)) == [
         (0.5, 't = 0.50 s: /uuv_1/controller gains.L = 100.0'), (0.5, None),
         (1.2, 't = 1.20 s: /uuv_2/controller gains.trigger = robust'), (1.2, None)]
+
+
+# A node's start: every kind of value, arrays empty and not (the CDR alignment of each).
+_DECLARED = [('gains.L', 1.0), ('gains.m', 5), ('gains.trigger', 'event'), ('use_sim_time', False),
+             ('blob', b'\x01\x02\x03'), ('flags', [True, False]), ('ids', [1, 2, 3]),
+             ('none', []), ('weights', [0.5, 1.5]), ('names', ['uuv_1', 'uuv_22', '']),
+             ('', '')]
+
+
+@pytest.mark.parametrize('new, changed, deleted, kept', [
+    (_DECLARED, (), (), False),  # declarations only: dropped
+    (_DECLARED[:1], (), (), False),
+    ((), (), (), False),  # an empty event changes nothing either
+    ((), [('gains.L', 100.0)], (), True),  # what scripts/set_param.py makes
+    (_DECLARED, [('gains.trigger', 'robust')], (), True),
+    ((), (), [('ids', [1, 2, 3])], True),  # a deletion
+    (_DECLARED[3:], _DECLARED[:3], _DECLARED[5:], True),
+])
+def test_the_recorder_keeps_only_parameter_changes_and_deletions(new, changed, deleted, kept):
+    """
+    The recorder's filter (recorder_node.parameter_event_is_change), on the CDR bytes.
+
+    The bytes are rosbags' serialization, an implementation independent of the rclpy that
+    reads them; cut short, they are kept (the analysis names what it cannot read).
+    """
+    data = _event('/uuv_1/controller', new=new, changed=changed, deleted=deleted)
+    assert parameter_event_is_change(data) is kept
+    for cut in (4, len(data) // 2, len(data) - 12):
+        assert parameter_event_is_change(data[:cut]) is True
 
 
 def test_a_bag_without_parameter_events_has_no_changes(tmp_path):
@@ -235,6 +278,10 @@ def test_raising_L_mid_run_is_validated_recorded_and_cuts_the_event_rate(tmp_pat
     changes = a.metrics['fleet']['parameter_changes']
     assert [(c['node'], c['name'], c['value']) for c in changes] == [
         ('/uuv_1/controller', 'gains.L', 100.0)]
+    # Only the change: the nodes' declarations at start are not written, nor counted as written.
+    assert len(bag_io.read_bag(out).data[analysis.PARAMETER_EVENTS]) == 1
+    recorder = json.loads((out / 'reports' / 'recorder.json').read_text())
+    assert recorder['written'][analysis.PARAMETER_EVENTS] == 1
     t_bag = changes[0]['t_s']
     assert abs(t_bag - t_eff) <= 1.0, (t_bag, t_eff)  # the recorder's newest sample then
     assert any(n.startswith(f'parameter change at t = {t_bag:.3f} s') for n in a.notes)

@@ -19,7 +19,8 @@ Inputs (topics)
     ``/reference/path`` (time-stamped poses -> :class:`SampledReference`),
     ``/reference/formation`` (offset of uuv_i = poses[i-1]), ``/mission/config``
     (scenario JSON), ``/parameter_events`` (parameters changed while running, e.g.
-    ``gains.L``). Times are the messages' ``header.stamp`` (simulated,
+    ``gains.L``; the recorder writes only changes and deletions, not the nodes'
+    start-up declarations). Times are the messages' ``header.stamp`` (simulated,
     t = 0 at mission start); a parameter event's is the recorder's (the newest sample
     it had written when the event arrived: recorder_node.PARAMETER_EVENTS).
 
@@ -216,7 +217,11 @@ _NETWORK_LEAVES = ('broadcast',)
 """The consensus streams read for the analysis: each vehicle's broadcasts (their stamps)."""
 _CHANNEL_LOG = '/channel/log'
 PARAMETER_EVENTS = '/parameter_events'
-"""rcl_interfaces/msg/ParameterEvent of every node, stamped by the recorder in bag time."""
+"""rcl_interfaces/msg/ParameterEvent of every node, stamped by the recorder in bag time.
+
+A bag of the recorder holds only the events that change or delete a parameter
+(:func:`uuv_bringup.recorder_node.parameter_event_is_change`); one written otherwise may hold
+declarations too, which :func:`decode_parameter_changes` passes over."""
 
 
 def _wanted(topic: str) -> bool:

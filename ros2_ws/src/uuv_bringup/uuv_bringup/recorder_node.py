@@ -8,7 +8,16 @@ every stamped type starts with it); ``/mission/config`` (no header) gets 0, and
 ``/parameter_events`` (stamped with a node's wall clock) the newest bag time written before it
 (:data:`PARAMETER_EVENTS`).
 At exit the bag is closed (MCAP summary, then metadata.yaml) and a JSON report
-lists the messages written per topic.
+lists the messages written per topic (``written``) and the parameter declarations left out
+(``not_recorded``).
+
+``/parameter_events``: only the events that change or delete a parameter are written
+(``changed_parameters`` or ``deleted_parameters`` not empty, :func:`parameter_event_is_change`).
+A node's
+declarations as it starts (``new_parameters`` only) are dropped: they arrive on the wall clock,
+racing with the recorder's subscription, so whether a bag held them varied from run to run,
+and the analysis never read them. Two runs of one lockstep mission thus give the same bag,
+/parameter_events included; a change set while running (``scripts/set_param.py``) is recorded.
 
 Writer. :class:`uuv_bringup.bag_io.BagWriter`, on the mcap library's ``Writer``
 (mcap 1.6.0), with the metadata.yaml rosbags' ``Writer`` would write for the same
@@ -58,10 +67,12 @@ from pathlib import Path
 import sys
 import time
 
+from rcl_interfaces.msg import ParameterEvent
 import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_parameter_events, QoSProfile
+from rclpy.serialization import deserialize_message
 from uuv_msgs_py import names, qos
 from uuv_msgs_py.cdr import stamp_from_cdr
 from uuv_msgs_py.lifecycle import (declare_parameters, emit, ExitCode, NodeFailure, Param,
@@ -77,7 +88,26 @@ PARAMETER_EVENTS = ('/parameter_events', 'rcl_interfaces/msg/ParameterEvent')
 
 Their stamp is the publishing node's wall clock (no node uses sim time), so the recorder
 stamps each with the newest bag time it has written (simulated: the last sample it had
-recorded when the event arrived); :func:`uuv_bringup.analysis.analyze_bag` reads them."""
+recorded when the event arrived); :func:`uuv_bringup.analysis.analyze_bag` reads them.
+Only changes and deletions are written (:func:`parameter_event_is_change`): declarations are
+dropped, and counted under the report's ``not_recorded``."""
+
+
+def parameter_event_is_change(data: bytes) -> bool:
+    """
+    Tell whether a serialized ParameterEvent changes or deletes a parameter (what is recorded).
+
+    A node's declarations (``new_parameters`` only, published as it starts) are not: their
+    arrival races with the recorder's subscription, so a bag that kept them would differ from
+    run to run. Deserialized by rclpy (these events are few: a node's start, a change); bytes
+    that do not read as a ParameterEvent give True (kept, for the analysis to name), so nothing
+    is dropped unread.
+    """
+    try:
+        event = deserialize_message(bytes(data), ParameterEvent)
+    except Exception:  # noqa: B902 - rclpy raises its own error types for corrupt bytes
+        return True
+    return bool(event.changed_parameters or event.deleted_parameters)
 
 
 def _ros_type(name: str):
@@ -167,6 +197,7 @@ class RecorderNode(Node):
         self._events_channel = self.writer.add_connection(
             topic, typename, offered_qos(qos_profile_parameter_events))
         self.counts[topic] = 0
+        self.not_recorded = {topic: 0}  # declarations dropped (PARAMETER_EVENTS)
         self.pending.append(PARAMETER_EVENTS + (self._events_channel,))
 
     def _subscribe(self, topic: str, typename: str, channel: int, profile) -> None:
@@ -194,6 +225,9 @@ class RecorderNode(Node):
         if self.closed or self.failure is not None:
             return
         if channel == self._events_channel:  # its own stamp is wall time (PARAMETER_EVENTS)
+            if not parameter_event_is_change(data):  # a declaration: not in the bag, not counted
+                self.not_recorded[topic] += 1
+                return
             t_ns = self.writer.latest_ns or 0
         else:
             t_ns = stamp_from_cdr(data, msgtype)
@@ -260,6 +294,7 @@ class RecorderNode(Node):
         report_error = None
         if self.report_path:
             rep = {'node': '/recorder', 'run_id': self.run_id, 'written': self.counts,
+                   'not_recorded': self.not_recorded,
                    'foreign': None if foreign is None else foreign.to_dict()}
             if self.failure is not None:
                 f = self.failure
