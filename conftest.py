@@ -67,6 +67,46 @@ def run_fleet_cmd(*args: str) -> list[str]:
     return [sys.executable, str(REPO / 'scripts' / 'run_fleet.py'), *args]
 
 
+# Missions run once per session and shared (the fixture shared_run) by the tests that need that
+# very mission and only read what it leaves: each graph run costs some 5 s of wall clock
+# however short, as the plant watches the DDS graph for runguard.GRAPH_WATCH_S from its start.
+LOCKSTEP_RUN = ('--duration', '4')
+"""The paper scenario, default mode (one process per controller, lockstep, recording on):
+test_graph.py, test_modes.py (the default mode), test_faults.py (one of two identical runs)."""
+COMPOSE_RUN = ('--duration', '3', '--compose')
+"""The paper scenario, composed controllers, recording on: test_modes.py (the compose mode),
+test_isolation.py (the run alone that two runs in one domain are compared with)."""
+NO_RECORD_RUN = ('--duration', '2', '--no-record')
+"""The paper scenario, default mode, recording off: test_modes.py (the no-record mode, and the
+default observer's accel subscriptions beside the odometry observer's)."""
+
+
+def samples_of(args: tuple[str, ...]) -> int:
+    """Return the samples of a paper-scenario mission run with ``args`` (t = 0, ..., duration)."""
+    return round(float(args[args.index('--duration') + 1]) / 0.01) + 1
+
+
+@pytest.fixture(scope='session')
+def shared_run(tmp_path_factory):
+    """
+    Return ``get(*args) -> (CompletedProcess, out)``: run_fleet.py with ``args``, run once.
+
+    The first test asking for a mission runs it (a domain of its own, output in a session
+    temporary folder); every later one gets the same result. A test using it must not change
+    ``out``.
+    """
+    cache: dict[tuple[str, ...], tuple[subprocess.CompletedProcess, Path]] = {}
+
+    def get(*args: str) -> tuple[subprocess.CompletedProcess, Path]:
+        if args not in cache:
+            out = tmp_path_factory.mktemp('shared') / 'run'
+            env = env_with_domain(domain_for(3000 + len(cache)))
+            cache[args] = run(run_fleet_cmd(*args, '--out', str(out)), env), out
+        return cache[args]
+
+    return get
+
+
 def start_fleet(args, env, out):
     return subprocess.Popen(
         run_fleet_cmd(*args, '--out', str(out)),

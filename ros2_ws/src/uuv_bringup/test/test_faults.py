@@ -15,7 +15,7 @@ import subprocess
 import time
 
 from conftest import children_of as _children
-from conftest import kill_controller, REPO, run, run_fleet_cmd
+from conftest import kill_controller, LOCKSTEP_RUN, REPO, run, run_fleet_cmd
 from conftest import mission_started as _mission_started
 from conftest import start_fleet as _start
 from conftest import wait_for as _wait_for
@@ -176,13 +176,16 @@ def test_measurement_noise_is_seeded_and_the_batch_core_agrees(tmp_path, ros_env
     assert 1e-6 < abs(recorded[0] - res.eta[-1, 0, 0]) < 0.2
 
 
-def test_two_lockstep_runs_give_identical_wrench_sequences(tmp_path, ros_env):
-    seqs = []
-    for k in range(2):
-        out = tmp_path / f'bag{k}'
-        proc = run(run_fleet_cmd('--duration', '3', '--out', str(out), '--quiet'), ros_env)
-        assert proc.returncode == 0, proc.stderr
-        seqs.append(sorted(_wrenches(out)))
+def test_two_lockstep_runs_give_identical_wrench_sequences(tmp_path, ros_env, shared_run):
+    # The first is the session's run of this mission (conftest.LOCKSTEP_RUN, test_graph.py's),
+    # the second one of its own.
+    first, first_out = shared_run(*LOCKSTEP_RUN)
+    assert first.returncode == 0, first.stderr
+    seqs = [sorted(_wrenches(first_out))]
+    out = tmp_path / 'bag1'
+    proc = run(run_fleet_cmd(*LOCKSTEP_RUN, '--out', str(out)), ros_env)
+    assert proc.returncode == 0, proc.stderr
+    seqs.append(sorted(_wrenches(out)))
     assert len(seqs[0]) > 10
     assert seqs[0] == seqs[1]
 

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 import re
 
-from conftest import domain_for, env_with_domain, REPO, run, run_fleet_cmd
+from conftest import LOCKSTEP_RUN, REPO
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
@@ -28,12 +28,13 @@ TYPES = {
 
 
 @pytest.fixture(scope='module')
-def short_run(tmp_path_factory):
-    """One 4 s lockstep mission of the paper scenario, shared by the tests below."""
-    out = tmp_path_factory.mktemp('graph') / 'bag'
-    proc = run(run_fleet_cmd('--duration', '4', '--out', str(out)),
-               env_with_domain(domain_for(1001)))
-    return proc, out
+def short_run(shared_run):
+    """
+    One 4 s lockstep mission of the paper scenario, shared by the tests below.
+
+    The session's run of conftest.LOCKSTEP_RUN: test_modes.py and test_faults.py read it too.
+    """
+    return shared_run(*LOCKSTEP_RUN)
 
 
 def _counts(bag: Path):

@@ -16,13 +16,17 @@ import subprocess
 import time
 
 from conftest import (
+    COMPOSE_RUN,
     domain_for,
     env_with_domain,
     kill_controller,
+    LOCKSTEP_RUN,
     mission_started,
+    NO_RECORD_RUN,
     REPO,
     run,
     run_fleet_cmd,
+    samples_of,
     start_fleet,
     wait_for,
 )
@@ -45,18 +49,26 @@ def _report(out: Path, name: str) -> dict:
     return json.loads((out / 'reports' / f'{name}.json').read_text())
 
 
-@pytest.mark.parametrize(
-    'mode',
-    [[], ['--compose'], ['--real-time'], ['--no-record']],
-    ids=['default', 'compose', 'real-time', 'no-record'],
-)
-def test_every_launcher_mode_runs_a_short_mission(mode, tmp_path, ros_env):
-    out = tmp_path / 'run'
-    proc = _run(['--duration', '2', *mode], ros_env, out)
+@pytest.mark.parametrize('mode', ['default', 'compose', 'real-time', 'no-record'])
+def test_every_launcher_mode_runs_a_short_mission(mode, request, shared_run):
+    """
+    Each mode's short mission, checked alike: the session's run of that mission, shared.
+
+    default, compose, no-record: conftest.LOCKSTEP_RUN (4 s), COMPOSE_RUN (3 s), NO_RECORD_RUN
+    (2 s), which other tests read too; real-time: the 5 s run at rate factor 1 of the fixture
+    real_time_runs below. Every check is on the run's own sample count, so the length of each
+    mission does not matter to them.
+    """
+    if mode == 'real-time':
+        proc, out, _ = request.getfixturevalue('real_time_runs')['1']
+        args = REAL_TIME_RUN
+    else:
+        args = {'default': LOCKSTEP_RUN, 'compose': COMPOSE_RUN, 'no-record': NO_RECORD_RUN}[mode]
+        proc, out = shared_run(*args)
     assert proc.returncode == 0, proc.stderr
     assert 'update ratio' in proc.stdout and 'uuv_3' in proc.stdout
-    samples = 201  # t = 0, 0.01, ..., 2.00
-    real_time = '--real-time' in mode
+    samples = samples_of(args)  # t = 0, 0.01, ..., duration
+    real_time = '--real-time' in args
     for vn in VEHICLES:
         rep = _report(out, f'{vn}_controller')
         if real_time:  # a controller behind the wall clock skips to the newest sample
@@ -75,13 +87,16 @@ def test_every_launcher_mode_runs_a_short_mission(mode, tmp_path, ros_env):
         assert resp['count'] == plant['acknowledged_vehicle_samples'] == 3 * samples
         assert 0 < resp['p50'] <= resp['p99'] <= resp['max']
         assert 'controller response (sample published -> acknowledged)' in proc.stdout
-    if '--no-record' in mode:
+    if '--no-record' in args:
         assert not list(out.glob('*.mcap')) and 'bag:' not in proc.stdout
     else:
         counts = _bag_counts(out)
         for vn in VEHICLES:
             assert counts[f'/{vn}/odom'] == samples
             assert counts[f'/{vn}/wrench'] == _report(out, f'{vn}_controller')['events']
+
+
+REAL_TIME_RUN = ('--real-time', '--duration', '5')
 
 
 @pytest.fixture(scope='module')
@@ -91,9 +106,7 @@ def real_time_runs(tmp_path_factory):
     for k, factor in enumerate(('1', '2')):
         out = tmp_path_factory.mktemp('rt') / f'x{factor}'
         env = env_with_domain(domain_for(1003 + k))
-        args = ['--real-time', '--duration', '5'] + (
-            ['--rate-factor', factor] if factor != '1' else []
-        )
+        args = list(REAL_TIME_RUN) + (['--rate-factor', factor] if factor != '1' else [])
         t0 = time.monotonic()
         proc = _run(args, env, out)
         runs[factor] = (proc, out, time.monotonic() - t0)
@@ -118,7 +131,9 @@ def test_real_time_5_s_runs_paced_and_records(real_time_runs):
         assert counts[f'/{vn}/odom'] == 501  # t = 0 .. 5.00 s at 100 Hz
         assert counts[f'/{vn}/wrench'] >= 1
         assert counts[f'/{vn}/trigger'] == counts[f'/{vn}/wrench']
-        assert _report(out, f'{vn}_controller')['samples'] == 501
+        # Every sample reaches the bag; a controller behind the wall clock skips to the newest
+        # (qos.LATEST), as test_every_launcher_mode_runs_a_short_mission allows too.
+        assert 0.95 * 501 <= _report(out, f'{vn}_controller')['samples'] <= 501
 
 
 def test_measure_response_times_real_time_controllers(tmp_path, ros_env):
@@ -241,7 +256,7 @@ def test_echo_topic_prints_trigger_events_of_a_running_fleet(tmp_path, ros_env):
     assert echo.stdout.count('event_index') == 2 and 'uuv_1/trigger' in echo.stdout
 
 
-def test_odometry_observer_runs_without_the_accel_topic(tmp_path, ros_env):
+def test_odometry_observer_runs_without_the_accel_topic(tmp_path, ros_env, shared_run):
     """gains.observer=odometry: no controller subscribes /uuv_i/accel, and the fleet still runs."""
     out = tmp_path / 'run'
     proc = _run(['--duration', '2', '--no-record', '--gain', 'observer=odometry'], ros_env, out)
@@ -251,9 +266,10 @@ def test_odometry_observer_runs_without_the_accel_topic(tmp_path, ros_env):
         assert subs[f'/{vn}/accel'] == 0 and subs[f'/{vn}/odom'] == 1
         rep = _report(out, f'{vn}_controller')
         assert rep['samples'] == 201 and rep['events'] >= 1
-    default = _run(['--duration', '1', '--no-record'], ros_env, tmp_path / 'default')
+    # Beside it, the default observer's: the session's no-record run (conftest.NO_RECORD_RUN).
+    default, default_out = shared_run(*NO_RECORD_RUN)
     assert default.returncode == 0, default.stderr
-    assert _report(tmp_path / 'default', 'plant')['subscribers_at_start']['/uuv_1/accel'] == 1
+    assert _report(default_out, 'plant')['subscribers_at_start']['/uuv_1/accel'] == 1
 
 
 def test_split_bag_mode_records_one_bag_in_several_files(tmp_path, ros_env):

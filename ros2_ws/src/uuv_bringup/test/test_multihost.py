@@ -17,17 +17,21 @@ import re
 import subprocess
 import sys
 
-from conftest import domain_for, env_with_domain, REPO, run, run_fleet_cmd
+from conftest import domain_for, env_with_domain, LOCKSTEP_RUN, REPO, run, run_fleet_cmd
+from conftest import samples_of
 import pytest
 from rosbags.highlevel import AnyReader
-from uuv_bringup import netns
+from uuv_bringup import netns, rosenv
 from uuv_bringup.join_node import choose, Refused
 from uuv_bringup.launcher import parse_args, UsageError
 from uuv_bringup.remote import controller_params
 from uuv_ft_controller.scenario import Scenario
 from uuv_msgs_py.mission import _run_section, MissionError
 
-MISSION = ('--duration', '3')
+MISSION = LOCKSTEP_RUN
+"""The mission of every comparison: the session's shared one-host run (conftest)."""
+SAMPLES = samples_of(MISSION)
+NO_SUCH_RUN = '20261215-000000-000000000000'
 ODOM_CDR_MIN_BYTES = 576
 """An Odometry message holds two 6x6 covariances of doubles: at least 576 bytes on the wire."""
 
@@ -39,11 +43,9 @@ def _wrenches(bag: Path):
 
 
 @pytest.fixture(scope='module')
-def one_host_wrenches(tmp_path_factory):
+def one_host_wrenches(shared_run):
     """Return the wrench sequence of the mission with the whole graph on one host (--role all)."""
-    out = tmp_path_factory.mktemp('all') / 'bag'
-    proc = run(run_fleet_cmd(*MISSION, '--out', str(out), '--quiet'), env_with_domain(
-        domain_for(901)))
+    proc, out = shared_run(*MISSION)
     assert proc.returncode == 0, proc.stderr
     seq = _wrenches(out)
     assert len(seq) > 10
@@ -145,14 +147,14 @@ def test_roles_split_on_one_host_give_the_wrenches_of_one_launcher(tmp_path, one
     assert c2.returncode == 0, c2.stderr
     assert c13.returncode == 0, err13
     assert f'joined run {rid}' in out13
-    assert re.search(r'uuv_3\s+\d+\s+301\s', out13)  # its table: 301 samples handled
+    assert re.search(rf'uuv_3\s+\d+\s+{SAMPLES}\s', out13)  # its table: every sample
     for folder, vehicles in (('c13', (1, 3)), ('c2', (2,))):
         reports = sorted(p.name for p in (tmp_path / folder / 'reports').iterdir())
         assert reports == [f'uuv_{i}_controller.json' for i in vehicles]
         for i in vehicles:
             rep = json.loads((tmp_path / folder / 'reports' / f'uuv_{i}_controller.json')
                              .read_text())
-            assert rep['run_id'] == rid and rep['samples'] == 301
+            assert rep['run_id'] == rid and rep['samples'] == SAMPLES
     assert _wrenches(tmp_path / 'bag') == one_host_wrenches
 
 
@@ -162,7 +164,7 @@ def test_a_real_time_run_split_ends_on_both_sides(tmp_path):
                           env_with_domain(domain_for(906)))
     assert got.plant.returncode == 0, got.plant.stderr
     assert got.controllers.returncode == 0, got.controllers.stderr
-    assert '(scenario \'paper\', 3 vehicles, real time)' in got.controllers.stdout
+    assert "(scenario 'paper', 3 vehicles, real time)" in got.controllers.stdout
     plant = json.loads((tmp_path / 'plant' / 'reports' / 'plant.json').read_text())
     assert plant['dead_controllers'] == [] and plant['worst_lag_s'] is not None
     for i in (1, 2, 3):
@@ -172,12 +174,26 @@ def test_a_real_time_run_split_ends_on_both_sides(tmp_path):
 
 
 def test_role_controllers_waits_then_says_nothing_came(tmp_path):
-    env = env_with_domain(domain_for(903))
-    proc = run(run_fleet_cmd('--role', 'controllers', '--join-timeout', '2', '--out',
-                             str(tmp_path / 'c'), '--quiet'), env)
+    """
+    No run to join: status 4 and one line.
+
+    The test holds the domain's lock (as a plant host's launcher would), so that no other run
+    of this machine takes the domain meanwhile, and asks for a run that does not exist: a
+    controllers' host claims no domain (it joins one), so without --join it would join any run
+    that is there.
+    """
+    claim = rosenv.claim_domain('test_multihost: a domain with no run')
+    try:
+        proc = run(run_fleet_cmd('--role', 'controllers', '--join', NO_SUCH_RUN, '--join-timeout',
+                                 '2', '--out', str(tmp_path / 'c'), '--quiet'),
+                   env_with_domain(claim.domain))
+    finally:
+        claim.release()
     assert proc.returncode == 4, proc.stderr
-    assert proc.stderr.strip().splitlines()[-1].startswith(
-        'run_fleet: run_fleet_join: no /mission/config of any run within 2 s (runs seen: none)')
+    assert proc.stderr.strip().splitlines() == [
+        f'run_fleet: run_fleet_join: no /mission/config of run {NO_SUCH_RUN} within 2 s (runs '
+        'seen: none); allowed: the plant host running run_fleet.py --role plant on the same '
+        'ROS_DOMAIN_ID, each host naming the other in ROS_STATIC_PEERS']
 
 
 # --- two hosts: two network namespaces joined by veth ------------------------------------------
@@ -202,7 +218,7 @@ def test_two_namespaces_over_udp_give_the_wrenches_of_one_host(tmp_path, pair,
     assert f'joined run {got.run_id}' in got.controllers.stdout
     before, after = got.counters_before, got.counters_after
     # The odometry of every sample of every vehicle crossed to the controllers' side.
-    assert after[1]['rx_bytes'] - before[1]['rx_bytes'] >= 3 * 301 * ODOM_CDR_MIN_BYTES, (
+    assert after[1]['rx_bytes'] - before[1]['rx_bytes'] >= 3 * SAMPLES * ODOM_CDR_MIN_BYTES, (
         before, after)
     assert after[0]['rx_bytes'] > before[0]['rx_bytes']  # and the wrenches and acks came back
     assert _wrenches(tmp_path / 'plant') == one_host_wrenches

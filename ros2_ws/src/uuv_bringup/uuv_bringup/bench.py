@@ -644,9 +644,10 @@ def run_multi_host(n: int, duration_s: float, repeats: int, workdir: Path) -> di
                                       capture_output=True, text=True, cwd=REPO)
                 code, folder = proc.returncode, out
             else:
-                if 'ROS_DOMAIN_ID' not in env:  # both sides must know it: one picked here
-                    from .rosenv import pick_domain_id  # noqa: PLC0415
-                    env['ROS_DOMAIN_ID'] = str(pick_domain_id())
+                if 'ROS_DOMAIN_ID' not in env:  # both sides must know it: a free one here
+                    from .rosenv import domain_is_free  # noqa: PLC0415
+                    env['ROS_DOMAIN_ID'] = str(next(d for d in range(1, 102)
+                                                    if domain_is_free(d)))
                 with netns.create_pair() as pair:
                     got = netns.run_split(mission, out, env, pair)
                 proc = got.plant
