@@ -54,8 +54,9 @@ Benchmarks of the fleet simulator, measured in one run and printed as one table.
 
 ``--only SECTION`` (repeatable) runs only those sections, e.g.
 ``python scripts/bench.py --only real_time`` for the real-time figures.
-``--quick``: 2 s graph runs for N = 3 (default) and N = 10 (composed) only, a
-5 s trigger comparison, 50 vehicles x 5 s in the batch core, fewer round trips.
+``--quick``: 2 s graph runs for N = 3 (default) and N = 10 (composed) only, a 25 s soak
+(memory every 10 simulated s), a 5 s trigger comparison, 50 vehicles x 5 s in the batch core,
+fewer round trips.
 ``--profile``: one more N = 3 default-mode run (not in the table: py-spy
 pauses the processes it samples, which slows that run) during which py-spy
 (if installed) samples the plant and the first controller; their top
@@ -106,6 +107,7 @@ FULL = {
     'real_time': [(3, 30.0, 'default'), (10, 30.0, 'default'), (30, 300.0, 'compose')],
     'mission_length': (None, 3600.0, 100800.0),  # the whole path (154.2 s), 1 h, 28 h
     'soak_s': 3600.0,  # a 1 h lockstep mission, memory sampled every simulated minute
+    'soak_every_s': 60.0,
     'viewer': (3, 20.0, 3),  # (vehicles, simulated s, repeats of each variant)
     'multi_host': (3, 20.0, 3),  # (vehicles, simulated s, repeats of each variant)
 }
@@ -118,7 +120,8 @@ QUICK = {
     'round_trips': 200,
     'real_time': [(3, 2.0, 'default')],
     'mission_length': (None, 100800.0),
-    'soak_s': 125.0,
+    'soak_s': 25.0,  # two memory samples, 10 simulated s apart (the progress lines' period)
+    'soak_every_s': 10.0,
     'viewer': (3, 2.0, 1),  # only with --only viewer
     'multi_host': (3, 2.0, 1),  # only with --only multi_host
 }
@@ -503,13 +506,14 @@ def run_mission_length(duration_s: float | None, workdir: Path) -> dict:
     return row
 
 
-def run_soak(duration_s: float, workdir: Path) -> dict:
+def run_soak(duration_s: float, workdir: Path, every_s: float = 60.0) -> dict:
     """
-    Run a long lockstep mission (3 vehicles, recording on); the summed PSS every simulated minute.
+    Run a long lockstep mission (3 vehicles, recording on); the summed PSS every ``every_s``.
 
-    Sampled when the plant's progress line (every 10 simulated s) passes a minute; the
-    growth is last / first - 1 over the samples from the first minute on, the slope a
-    least-squares line in MB per simulated hour.
+    Sampled when the plant's progress line (every 10 simulated s) passes a multiple of
+    ``every_s`` simulated seconds (a minute in the full run); the growth is last / first - 1
+    over the samples from the first on, the slope a least-squares line in MB per simulated
+    hour.
     """
     import numpy as np
 
@@ -518,7 +522,7 @@ def run_soak(duration_s: float, workdir: Path) -> dict:
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=REPO)
     samples: list[tuple[float, float]] = []
-    next_min = 60.0
+    next_min = every_s
     t0 = time.monotonic()
     for line in proc.stdout:
         m = re.search(r'progress t=([0-9.]+) of', line)
@@ -526,11 +530,11 @@ def run_soak(duration_s: float, workdir: Path) -> dict:
         if m and next_min - 1e-6 <= float(m.group(1)) < duration_s - 1e-6:
             _, pss = tree_memory_kb(proc.pid)
             samples.append((float(m.group(1)), pss / 1024))
-            next_min += 60.0
+            next_min += every_s
     proc.wait()
     wall = time.monotonic() - t0
     row: dict = {'simulated_s': duration_s, 'exit_status': proc.returncode, 'wall_s': wall,
-                 'pss_mb': samples}
+                 'every_s': every_s, 'pss_mb': samples}
     if len(samples) >= 2:
         t = np.array([s[0] for s in samples]) / 3600.0
         y = np.array([s[1] for s in samples])
@@ -1183,8 +1187,9 @@ def _print_soak(res: dict) -> None:
     if 'error' in r:
         print(f'   error: {r["error"]}')
         return
-    print('   summed PSS (MB) every simulated minute: '
-          + ', '.join(f'{p:.0f}' for _, p in r['pss_mb']))
+    every = r.get('every_s', 60.0)
+    period = 'simulated minute' if every == 60.0 else f'{every:g} simulated s'
+    print(f'   summed PSS (MB) every {period}: ' + ', '.join(f'{p:.0f}' for _, p in r['pss_mb']))
     print(f'   growth first to last {100 * r["growth"]:+.1f} %, slope '
           f'{r["slope_mb_per_h"]:+.1f} MB per simulated hour')
 
@@ -1447,7 +1452,7 @@ def main(argv: list[str] | None = None) -> int:
                 res['real_time'].append(run_real_time(n, dur, work, mode))
         if 'soak' in only:
             print(f'bench: soak {cfg["soak_s"]:g} s lockstep ...', file=sys.stderr, flush=True)
-            res['soak'] = run_soak(cfg['soak_s'], work)
+            res['soak'] = run_soak(cfg['soak_s'], work, cfg['soak_every_s'])
         if 'mission_length' in only:
             res['mission_length'] = []
             for dur in cfg['mission_length']:

@@ -1,10 +1,13 @@
 """
 Reproduce the paper's simulation study: six scenarios through the real graph, analysed.
 
-    python scripts/reproduce_paper.py [--out DIR] [--duration S] [--compose] [--overwrite]
+    python scripts/reproduce_paper.py [--out DIR] [--duration S] [--compose] [--jobs J]
+                                      [--overwrite]
 
 1. Runs scenarios/paper{,_delta10,_delta15,_mass_minus10,_mass_plus10,_mass_plus20}.yaml
-   through the ROS 2 graph (scripts/run_fleet.py, one bag each, DIR/bags/<name>).
+   through the ROS 2 graph (scripts/run_fleet.py, one bag each, DIR/bags/<name>); ``--jobs J``
+   runs up to J graphs at once, each in a domain it claims (lockstep: the bags are those of
+   one at a time, bit for bit).
 2. Analyses the bags (uuv_bringup.analysis, bags only) and writes
    DIR/metrics.json and the figures (DIR/figures): trajectories, states,
    velocities, triggers and wrench of the paper case; position errors for
@@ -21,6 +24,7 @@ Reproduce the paper's simulation study: six scenarios through the real graph, an
 from __future__ import annotations
 
 import argparse
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 import datetime as _dt
 import json
@@ -59,7 +63,8 @@ def _fail(msg: str) -> int:
     return 2
 
 
-def run_graph(name: str, out: Path, duration: float | None, compose: bool) -> float:
+def run_graph(name: str, out: Path, duration: float | None, compose: bool,
+              env: dict[str, str] | None = None) -> float:
     cmd = [
         sys.executable,
         str(REPO / 'scripts' / 'run_fleet.py'),
@@ -74,8 +79,8 @@ def run_graph(name: str, out: Path, duration: float | None, compose: bool) -> fl
     if compose:
         cmd.append('--compose')
     t0 = time.monotonic()
-    proc = subprocess.run(cmd, env=ros_environment(set_domain=False), capture_output=True,
-                          text=True)
+    proc = subprocess.run(cmd, env=env or ros_environment(set_domain=False),
+                          capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(
             f'{name}: run_fleet exited {proc.returncode}: {proc.stderr.strip()[-300:]}'
@@ -204,8 +209,13 @@ def main(argv=None) -> int:
     p.add_argument(
         '--compose', action='store_true', help='controllers in one process (run_fleet --compose)'
     )
+    p.add_argument('--jobs', type=int, default=1, metavar='J',
+                   help='graphs run at once (default 1; each claims a domain of its own, so a '
+                   'ROS_DOMAIN_ID you set is not passed on when J > 1)')
     p.add_argument('--overwrite', action='store_true', help='replace an existing output folder')
     ns = p.parse_args(argv)
+    if not 1 <= ns.jobs <= len(SCENARIOS):
+        return _fail(f'--jobs {ns.jobs}: allowed 1..{len(SCENARIOS)}')
     if ns.duration is not None and not (math.isfinite(ns.duration) and ns.duration > 0):
         return _fail(f'--duration {ns.duration}: allowed a finite number > 0')
     out = ns.out or Path('runs') / f'paper-{_dt.datetime.now():%Y%m%d-%H%M%S}'
@@ -225,17 +235,24 @@ def main(argv=None) -> int:
         return _fail(str(err))
     t_start = time.monotonic()
 
-    bags = []
-    for k, name in enumerate(SCENARIOS, 1):
-        bag = out / 'bags' / name
-        print(f'[{k}/{len(SCENARIOS)}] {name}: running the graph ...', flush=True)
+    bags = [out / 'bags' / name for name in SCENARIOS]
+    env = ros_environment(set_domain=False)
+    if ns.jobs > 1:  # parallel runs may not share a domain: each launcher claims a free one
+        env.pop('ROS_DOMAIN_ID', None)
+
+    def one(k: int) -> float:
+        name = SCENARIOS[k]
+        print(f'[{k + 1}/{len(SCENARIOS)}] {name}: running the graph ...', flush=True)
+        wall = run_graph(name, bags[k], ns.duration, ns.compose, env)
+        print(f'[{k + 1}/{len(SCENARIOS)}] {name}: done in {wall:.0f} s', flush=True)
+        return wall
+
+    with ThreadPoolExecutor(ns.jobs) as pool:
         try:
-            wall = run_graph(name, bag, ns.duration, ns.compose)
+            list(pool.map(one, range(len(SCENARIOS))))
         except RuntimeError as err:
             print(f'reproduce_paper: {err}', file=sys.stderr)
             return 1
-        print(f'[{k}/{len(SCENARIOS)}] {name}: done in {wall:.0f} s', flush=True)
-        bags.append(bag)
 
     print('analysing bags ...', flush=True)
     analyses = [analysis.analyze_bag(b, TOLERANCE_M, label=b.name) for b in bags]
