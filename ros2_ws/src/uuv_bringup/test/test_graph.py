@@ -113,6 +113,14 @@ def test_published_counts_equal_recorded_counts(short_run):
         assert counts[topic] == n, topic
 
 
+def test_the_end_delivers_every_message_and_drains_the_recorder(short_run):
+    """The plant leaves once its readers have every message; the recorder empties its queues."""
+    proc, out = short_run
+    plant = json.loads((out / 'reports' / 'plant.json').read_text())
+    assert plant['unacknowledged_at_end'] == [] and 0 <= plant['deliver_s'] < 5.0
+    assert 'drained:' in (out / 'logs' / 'recorder.log').read_text()
+
+
 def test_graph_matches_batch_core(short_run):
     """
     The batch core steps the same classes: graph and batch agree sample for sample.

@@ -148,6 +148,15 @@ def test_roles_split_on_one_host_give_the_wrenches_of_one_launcher(tmp_path, one
     assert c13.returncode == 0, err13
     assert f'joined run {rid}' in out13
     assert re.search(rf'uuv_3\s+\d+\s+{SAMPLES}\s', out13)  # its table: every sample
+    # The bag holds what every node on both sides says it published (test_graph's check).
+    published = {}
+    for rep in [tmp_path / 'bag' / 'reports' / 'plant.json',
+                *(tmp_path / 'c13' / 'reports').glob('*.json'),
+                *(tmp_path / 'c2' / 'reports').glob('*.json')]:
+        published.update(json.loads(rep.read_text()).get('published', {}))
+    published.pop('/clock', None)
+    recorded = json.loads((tmp_path / 'bag' / 'reports' / 'recorder.json').read_text())
+    assert {t: recorded['written'][t] for t in published} == published
     for folder, vehicles in (('c13', (1, 3)), ('c2', (2,))):
         reports = sorted(p.name for p in (tmp_path / folder / 'reports').iterdir())
         assert reports == [f'uuv_{i}_controller.json' for i in vehicles]

@@ -19,7 +19,7 @@ import time
 
 from uuv_msgs_py.lifecycle import parse_status
 
-__all__ = ['Child', 'stop', 'reap', 'STOP_TIMEOUT_S', 'END_STOP_TIMEOUT_S', 'TAIL_LINES']
+__all__ = ['Child', 'stop', 'reap', 'drain', 'STOP_TIMEOUT_S', 'END_STOP_TIMEOUT_S', 'TAIL_LINES']
 
 STOP_TIMEOUT_S = 2.0
 """Each stop phase (nodes, then recorder) waits this long before SIGKILL: all gone within 5 s."""
@@ -177,3 +177,18 @@ def reap(children: list[Child]) -> None:
             c.proc.wait()
         c.finish_output()
         c.log.close()
+
+
+def drain(recorder: Child, timeout: float = END_STOP_TIMEOUT_S) -> None:
+    """
+    End the recorder at the normal end of a mission: it takes what is still queued, then closes.
+
+    SIGUSR1 (uuv_bringup.recorder_node.DRAIN_SIGNAL), then up to ``timeout`` for it to exit;
+    after that SIGINT, as :func:`stop` (which a user's interrupt uses: no draining).
+    """
+    if recorder.proc.poll() is None:
+        recorder.proc.send_signal(signal.SIGUSR1)
+    try:
+        recorder.proc.wait(timeout)
+    except subprocess.TimeoutExpired:
+        stop([recorder])

@@ -52,7 +52,7 @@ from uuv_msgs_py.runguard import RUN_ID_ENV
 from uuv_msgs_py.schema import shown
 
 from . import remote, runinfo, viewer_core
-from .children import Child, END_STOP_TIMEOUT_S, reap, stop
+from .children import Child, drain, END_STOP_TIMEOUT_S, reap, stop
 from .cli import port_number as _port_number
 from .cli import positive_float as _positive_float
 from .cli import positive_int as _positive_int
@@ -459,12 +459,12 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         else:
             plant_code = plant.wait(1.0)
             plant.finish_output(1.0)
-            time.sleep(0.3)  # let the last wrench/trigger messages reach the recorder
             # A normal end: nodes write their reports on the way out; with many processes on
-            # few cores that can take longer than the 2 s an interrupt allows.
+            # few cores that can take longer than the 2 s an interrupt allows. The recorder
+            # first takes what is still queued for it (children.drain: it may lag the plant).
             stop(controllers + [reference], END_STOP_TIMEOUT_S)
             if recorder:
-                stop([recorder], END_STOP_TIMEOUT_S)
+                drain(recorder)
         for c in children:
             c.finish_output()
         foreign = foreign or runinfo.foreign_event(children)

@@ -7,6 +7,12 @@ deserialization on the hot path. Each message is stamped with its own
 every stamped type starts with it); ``/mission/config`` (no header) gets 0, and
 ``/parameter_events`` (stamped with a node's wall clock) the newest bag time written before it
 (:data:`PARAMETER_EVENTS`).
+The end of a mission (:data:`DRAIN_SIGNAL`): the launcher asks the recorder to drain rather than
+stop. The plant does not wait for the recorder, which may lag behind it by a fraction of a
+second of messages still in the DDS queues (measured: a 3-vehicle lockstep mission at RTF 5
+gives it some 10 000 messages a wall second). So on SIGUSR1 it goes on taking messages until
+none has come for :data:`DRAIN_QUIET_S` (at most :data:`DRAIN_MAX_S`), then ends as on SIGINT.
+SIGINT/SIGTERM (a user's interrupt) stop it at once.
 At exit the bag is closed (MCAP summary, then metadata.yaml) and a JSON report
 lists the messages written per topic (``written``) and the parameter declarations left out
 (``not_recorded``).
@@ -64,6 +70,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+import signal
 import sys
 import time
 
@@ -157,6 +164,7 @@ class RecorderNode(Node):
         v = declare_parameters(self, PARAMETERS)
         self.flush_every_s = float(v['flush_every_s'])
         self._next_flush = time.monotonic() + self.flush_every_s
+        self.last_write_wall = time.monotonic()  # of the last message written (draining)
         bag, n = v['bag'], int(v['vehicles'])
         if not bag:
             raise ValueError('parameter bag: empty; allowed a folder path that does not exist yet')
@@ -238,6 +246,7 @@ class RecorderNode(Node):
             return
         self.counts[topic] += 1
         now = time.monotonic()
+        self.last_write_wall = now
         if now >= self._next_flush:
             self.flush()
             self._next_flush = now + self.flush_every_s
@@ -318,10 +327,26 @@ class RecorderNode(Node):
             raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, foreign.line())
 
 
+DRAIN_SIGNAL = signal.SIGUSR1
+"""The launcher's "the mission is over: take what is queued, then close" (module docstring)."""
+DRAIN_QUIET_S = 0.3
+"""Draining ends once no message has come for this long (wall s): the queues are empty then."""
+DRAIN_MAX_S = 30.0
+"""Draining ends after this long at most (wall s), whatever still comes."""
+
+
 def _spin(nodes, ex) -> None:
     node = nodes[0]
+    drain = {'since': None}
+    signal.signal(DRAIN_SIGNAL, lambda *_: drain.update(since=drain['since'] or time.monotonic()))
     while rclpy.ok():
         ex.spin_once(timeout_sec=0.05)
+        if drain['since'] is not None:
+            now = time.monotonic()
+            if (now - max(node.last_write_wall, drain['since']) >= DRAIN_QUIET_S
+                    or now - drain['since'] >= DRAIN_MAX_S):
+                node.get_logger().info(f'drained: {now - drain["since"]:.2f} s after the end')
+                return
         if node.failure is not None:  # the bag ended on a write error: so does the recorder
             raise node.failure_exit()
         node.check_graph()  # cheap: a second publisher matched, or the counts once a second

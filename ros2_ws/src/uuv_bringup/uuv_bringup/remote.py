@@ -14,7 +14,7 @@ controllers run where the vehicles' computers are: on each such host ``--role co
    identifier (``UUV_RUN_ID``: the run's DDS enclave, so the plant's backstop counts them as
    the run's) and the plant host's settings (lockstep or real time, recorder or not);
 3. lets each controller end itself once it has handled the mission's last sample and every
-   message it sent was received (``end_at_s``; no launcher here sees the plant end), or give
+   message it sent was acknowledged (``end_at_s``; no launcher here sees the plant end), or give
    up when no sample comes (``start_timeout_s``: the plant host's hand-shake timeout and a
    margin; ``idle_exit_s``: twice the plant's silence timeout and a margin).
 

@@ -45,6 +45,7 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import TimeReference
@@ -73,13 +74,13 @@ MAX_VEHICLES = 9999
 """Largest fleet (and vehicle index) the parameters accept."""
 MAX_WAIT_S = 1e9
 """Largest end time or timeout the parameters accept (s; the mission's cap on its duration)."""
-END_GRACE_S = 2.0
-"""A controller that ends on its own keeps spinning this long (wall) after the mission's last
-sample, so that its last messages leave (they are sent at once; a lost one is repaired by DDS
-within this time on a working link). Not ``wait_for_all_acked``: measured, the plant host's
-readers acknowledge at Fast DDS's heartbeat period (3 s) and may be gone by then, and a gone
-reader blocks the wait until its lease ends (20 s). A last acknowledgement lost for longer is
-not silent: the plant declares the controller dead (exit 3)."""
+DELIVER_TIMEOUT_S = 5.0
+"""A controller that ends on its own waits at most this long (wall) after the mission's last
+sample until every reliable reader (the plant, the recorder) has acknowledged every message it
+sent (``wait_for_all_acked``; measured: about 2.7 s, Fast DDS's readers acknowledge at its
+writers' 3 s heartbeat). The plant waits for its own readers likewise before it ends, so the
+plant host's readers are still there; one that has gone would hold the wait until its lease
+ends (20 s), hence the bound, after which the controller ends anyway and says so."""
 PARAMETERS = (
     Param('scenario', '', "scenario file (YAML, or the launcher's JSON); empty: the built-in "
           'paper mission'),
@@ -95,9 +96,10 @@ PARAMETERS = (
     Param('vehicle_index', 0, "this controller's vehicle i (1..N of the scenario); 0: from the "
           'namespace /uuv_<i>', f'0..{MAX_VEHICLES}', 0, MAX_VEHICLES),
     Param('end_at_s', -1.0, "the mission's last sample time (s): once the sample stamped then "
-          f'is handled, spin {END_GRACE_S:g} s more (its last messages leave), then exit 0; < 0: '
-          "run until stopped (a controller on the plant's host, which the launcher stops)",
-          f'in [-1, {MAX_WAIT_S:g}] s', -1.0, MAX_WAIT_S),
+          'is handled, wait until its readers have every message it sent (at most '
+          f'{DELIVER_TIMEOUT_S:g} s), then exit 0; < 0: run until stopped (a controller on the '
+          "plant's host, which the launcher stops)", f'in [-1, {MAX_WAIT_S:g}] s', -1.0,
+          MAX_WAIT_S),
     Param('start_timeout_s', 0.0, 'with end_at_s: exit 4 if no sample has come this many wall '
           'seconds after the start (the plant never started); 0: wait for ever',
           f'in [0, {MAX_WAIT_S:g}] s', 0.0, MAX_WAIT_S),
@@ -411,6 +413,17 @@ class ControllerNode(Node):
                 f'{node}: no sample for {self.idle_exit_s:g} s after t = {t:.3f} s: the plant '
                 'or the link to it is gone'))
 
+    def deliver(self, deadline: float) -> None:
+        """Wait until ``deadline`` (monotonic) at most for every reader to have every message."""
+        late = []
+        for pub in self.publishers:
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(pub.topic_name)
+        if late:
+            self.get_logger().warning(f'not every message acknowledged within '
+                                      f'{DELIVER_TIMEOUT_S:g} s on {", ".join(late)}')
+
     def _reject(self, what: str, stamp: int, values: str) -> None:
         self.rejected += 1
         self.get_logger().warning(
@@ -561,22 +574,20 @@ def _spin(nodes: list[ControllerNode], ex) -> None:
     # The hand-shake runs on the wall clock (before /clock exists), from the spin loop, not a
     # timer.
     # The backstop's check rides on the same hook (runguard: at most once per wall second).
-    over = {'at': None}  # wall clock at which every node had handled the last sample
-
     def hook() -> None:
         for node in nodes:
             node.announce()
             node.check_graph()
             node.check_alone()
-        if over['at'] is None and all(n.end_at_ns is not None and n.finished for n in nodes):
-            over['at'] = time.monotonic()
-        if over['at'] is not None and time.monotonic() - over['at'] >= END_GRACE_S:
+        if all(n.end_at_ns is not None and n.finished for n in nodes):
             raise _MissionOver
 
     try:
         spin_until_shutdown(nodes, 0.1, hook, executor=ex)
     except _MissionOver:
-        pass
+        deadline = time.monotonic() + DELIVER_TIMEOUT_S
+        for node in nodes:
+            node.deliver(deadline)
 
 
 def _finish(node: ControllerNode, _code) -> None:

@@ -45,6 +45,7 @@ import time
 from geometry_msgs.msg import AccelStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
+from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -79,6 +80,9 @@ ABSURD_FACTOR = 100.0
 """A received wrench beyond this multiple of the actuator limit is rejected as corrupt."""
 MAX_RATE_FACTOR = 1000.0
 """Largest ``rate_factor`` accepted (simulated seconds per wall second)."""
+DELIVER_TIMEOUT_S = 5.0
+"""At the end, how long the plant waits for its readers to acknowledge every message (s):
+more than Fast DDS's heartbeat period (3 s), after which a lost sample is sent again."""
 MAX_WAIT_S = 86400.0
 """Largest timeout or progress interval accepted (s)."""
 _POSITIVE = 'a finite number > 0'
@@ -114,6 +118,8 @@ class PlantNode(Node):
         self.guard = StreamGuard(self)
         self.next_graph = 0.0  # wall clock of the next graph check
         self.foreign: Violation | None = None
+        self.unacknowledged: list[str] = []  # topics not acknowledged at the end (deliver)
+        self.deliver_s: float | None = None
         v = declare_parameters(self, PARAMETERS)
         self.scenario = load_mission(v['scenario']) if v['scenario'] else Mission()
         self.lockstep = bool(v['lockstep'])
@@ -331,6 +337,29 @@ class PlantNode(Node):
         self.get_logger().error(v.line())
         raise NodeFailure(ExitCode.FOREIGN_PUBLISHER, v.line())
 
+    def deliver(self) -> None:
+        """
+        Wait (up to DELIVER_TIMEOUT_S) until every reliable reader has every message sent.
+
+        The plant does not wait for the recorder during the mission; a sample the recorder's
+        DDS reader lost (a full shared-memory queue under load) is sent again only when this
+        writer's heartbeat brings the reader's request, so the plant stays until then rather
+        than take the repair with it (measured once: a bag missing every acceleration sample
+        from t = 0.8 s on after a plant that ended at once). The readers are all there: the
+        launchers stop them only after the plant has ended.
+        """
+        t0 = time.monotonic()
+        deadline = t0 + DELIVER_TIMEOUT_S
+        for pub in self.publishers:
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.unacknowledged.append(pub.topic_name)
+        self.deliver_s = time.monotonic() - t0
+        if self.unacknowledged:
+            self.get_logger().warning(
+                f'not every message acknowledged within {DELIVER_TIMEOUT_S:g} s on '
+                f'{", ".join(self.unacknowledged)}')
+
     def watch_graph(self, ex: Executor) -> None:
         """Keep checking until the plant has watched for GRAPH_WATCH_S since its start."""
         while time.monotonic() < self.created + GRAPH_WATCH_S:
@@ -371,6 +400,8 @@ class PlantNode(Node):
             ],
             'final_eta': self.plant.eta.tolist(),
             'graph_watched_s': time.monotonic() - self.created,
+            'deliver_s': self.deliver_s,
+            'unacknowledged_at_end': self.unacknowledged,
             'foreign': None if self.foreign is None else self.foreign.to_dict(),
         }
         if self.channel is not None:
@@ -433,6 +464,7 @@ def _declare_dead(node: PlantNode, j: int, how: str) -> None:
 def _end_mission(node: PlantNode, wall0: float, ex: Executor) -> ExitCode:
     if node.progress_k != node.k:
         _progress(node, wall0)
+    node.deliver()  # every reader has every sample before the plant leaves
     node.watch_graph(ex)  # no foreign publisher at the end either, after a long enough watch
     if node.dead:
         names_dead = ', '.join(f'/{names.vehicle_name(j + 1)}/controller' for j in node.dead)
