@@ -351,6 +351,8 @@ class PlantNode(Node):
         t0 = time.monotonic()
         deadline = t0 + DELIVER_TIMEOUT_S
         for pub in self.publishers:
+            if _vehicle_of(pub.topic_name) - 1 in self.dead:
+                continue  # its controller's reader is gone without a word: it would hold the wait
             left = max(0.0, deadline - time.monotonic())
             if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 self.unacknowledged.append(pub.topic_name)
@@ -459,6 +461,14 @@ def _declare_dead(node: PlantNode, j: int, how: str) -> None:
         f'/{names.vehicle_name(j + 1)}/controller {how} for {node.ack_timeout_s:g} s at '
         f't={node.k * node.dt:.2f} s: declared dead, zero thrust on {names.vehicle_name(j + 1)}'
     )
+
+
+def _vehicle_of(topic: str) -> int:
+    """Return i of a topic /uuv_i/..., or 0 for a topic of no vehicle."""
+    try:
+        return names.vehicle_index(topic)
+    except ValueError:
+        return 0
 
 
 def _end_mission(node: PlantNode, wall0: float, ex: Executor) -> ExitCode:
