@@ -45,13 +45,12 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import TimeReference
 from uuv_msgs_py import cdr, messages, names, qos
 from uuv_msgs_py.lifecycle import (declare_parameters, emit, ExitCode, NodeFailure, Param,
-                                   run_node, spin_until_shutdown)
+                                   run_node, spin_until_shutdown, wait_for_readers)
 from uuv_msgs_py.runguard import run_id, StreamGuard
 from uuv_msgs_py.vehicle import VehicleParams
 
@@ -415,11 +414,7 @@ class ControllerNode(Node):
 
     def deliver(self, deadline: float) -> None:
         """Wait until ``deadline`` (monotonic) at most for every reader to have every message."""
-        late = []
-        for pub in self.publishers:
-            left = max(0.0, deadline - time.monotonic())
-            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                late.append(pub.topic_name)
+        late = wait_for_readers(self, deadline)
         if late:
             self.get_logger().warning(f'not every message acknowledged within '
                                       f'{DELIVER_TIMEOUT_S:g} s on {", ".join(late)}')

@@ -41,6 +41,7 @@ from typing import Any, Callable, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
+from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 
@@ -55,6 +56,7 @@ __all__ = [
     'NodeFailure',
     'make_executor',
     'spin_until_shutdown',
+    'wait_for_readers',
     'run_node',
     'emit',
     'parse_status',
@@ -274,6 +276,26 @@ def spin_until_shutdown(
         if hook is not None and time.monotonic() >= next_hook:
             hook()
             next_hook = time.monotonic() + every_s
+
+
+def wait_for_readers(node, deadline: float,
+                     skip: Callable[[str], bool] | None = None) -> list[str]:
+    """
+    Wait until every reliable reader has every message ``node`` published, or ``deadline``.
+
+    ``deadline``: on ``time.monotonic()``. ``skip(topic)``: publishers not waited for. Returns
+    the topics whose readers had not acknowledged everything by then. Fast DDS's readers
+    acknowledge at the writers' heartbeat (3 s; measured: about 2.7 s at the end of a mission),
+    and a reader whose process died unannounced holds the wait until its lease ends (20 s).
+    """
+    late = []
+    for pub in node.publishers:
+        if skip is not None and skip(pub.topic_name):
+            continue
+        left = max(0.0, deadline - time.monotonic())
+        if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+            late.append(pub.topic_name)
+    return late
 
 
 def ignore_further_signals() -> None:

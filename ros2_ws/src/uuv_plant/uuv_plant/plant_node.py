@@ -45,7 +45,6 @@ import time
 from geometry_msgs.msg import AccelStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
-from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -60,6 +59,7 @@ from uuv_msgs_py.lifecycle import (
     Param,
     run_node,
     status_word,
+    wait_for_readers,
 )
 from uuv_msgs_py.mission import load_mission, Mission, MissionError
 from uuv_msgs_py.runguard import (CHECK_EVERY_S, foreign_participants, GRAPH_WATCH_S, run_id,
@@ -349,13 +349,9 @@ class PlantNode(Node):
         launchers stop them only after the plant has ended.
         """
         t0 = time.monotonic()
-        deadline = t0 + DELIVER_TIMEOUT_S
-        for pub in self.publishers:
-            if _vehicle_of(pub.topic_name) - 1 in self.dead:
-                continue  # its controller's reader is gone without a word: it would hold the wait
-            left = max(0.0, deadline - time.monotonic())
-            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                self.unacknowledged.append(pub.topic_name)
+        # A dead controller's reader is gone without a word: it would hold the wait.
+        self.unacknowledged = wait_for_readers(
+            self, t0 + DELIVER_TIMEOUT_S, skip=lambda topic: _vehicle_of(topic) - 1 in self.dead)
         self.deliver_s = time.monotonic() - t0
         if self.unacknowledged:
             self.get_logger().warning(
