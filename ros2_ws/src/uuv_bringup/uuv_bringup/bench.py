@@ -90,6 +90,7 @@ import time
 import timeit
 
 from uuv_bringup.paths import REPO
+from uuv_bringup.rosenv import domain_is_free
 
 RUN_FLEET = REPO / 'scripts' / 'run_fleet.py'
 PAPER = REPO / 'scenarios' / 'paper.yaml'
@@ -649,7 +650,6 @@ def run_multi_host(n: int, duration_s: float, repeats: int, workdir: Path) -> di
                 code, folder = proc.returncode, out
             else:
                 if 'ROS_DOMAIN_ID' not in env:  # both sides must know it: a free one here
-                    from .rosenv import domain_is_free  # noqa: PLC0415
                     env['ROS_DOMAIN_ID'] = str(next(d for d in range(1, 102)
                                                     if domain_is_free(d)))
                 with netns.create_pair() as pair:

@@ -60,7 +60,7 @@ from .cli import UsageError
 from .cli import vehicle_list as _vehicle_list
 from .paths import DEFAULT_SCENARIO, REPO
 from .rosenv import claim_domain, DomainBusy, MAX_DOMAIN_ID, ros_environment
-from .runfolder import check_out, load_json, move_into, write_json
+from .runfolder import check_out, full_disk_exit, load_json, move_into, write_json
 
 __all__ = ['main', 'parse_args', 'resolve', 'check_out', 'UsageError', 'REPO', 'DEFAULT_SCENARIO',
            'MAX_DOMAIN_ID']
@@ -488,11 +488,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
         return _summarise(sc, out, bag if record else None, repdir, plant, plant_code, died, quiet,
                           failed, controllers_here=not plant_only)
     except OSError as err:  # a log could not even be created: the disk is full
-        if not is_disk_full(err):
-            raise
-        print(f'run_fleet: {write_failure(err)}; every node stopped; allowed --out on a disk '
-              'with free space', file=sys.stderr)
-        return ExitCode.DISK_FULL
+        return full_disk_exit(err)
     finally:
         if viewer is not None:
             stop([viewer])

@@ -43,14 +43,14 @@ import time
 from uuv_ft_controller.scenario import load_scenario, Scenario, ScenarioError
 from uuv_ft_controller.slice import slice_for
 from uuv_msgs_py import names
-from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, write_failure
+from uuv_msgs_py.lifecycle import ExitCode
 from uuv_msgs_py.runguard import RUN_ID_ENV
 
 from . import runinfo
 from .children import Child, END_STOP_TIMEOUT_S, reap, stop
 from .cli import UsageError
 from .rosenv import MAX_DOMAIN_ID, ros_environment
-from .runfolder import check_out, load_json, move_into, write_json
+from .runfolder import check_out, full_disk_exit, load_json, move_into, write_json
 
 __all__ = ['run_controllers', 'join_hint', 'controller_params', 'DEFAULT_JOIN_TIMEOUT_S',
            'START_MARGIN_S', 'IDLE_MARGIN_S']
@@ -191,11 +191,7 @@ def run_controllers(ns: argparse.Namespace) -> int:
         return (ExitCode.INTERRUPTED if interrupted['sig'] == signal.SIGINT
                 else ExitCode.TERMINATED)
     except OSError as err:
-        if not is_disk_full(err):
-            raise
-        print(f'run_fleet: {write_failure(err)}; every node stopped; allowed --out on a disk '
-              'with free space', file=sys.stderr)
-        return ExitCode.DISK_FULL
+        return full_disk_exit(err)
     finally:
         reap(children)
         for s, h in old.items():

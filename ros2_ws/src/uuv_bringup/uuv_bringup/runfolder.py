@@ -14,11 +14,12 @@ from pathlib import Path
 import shutil
 import sys
 
-from uuv_msgs_py.lifecycle import write_failure
+from uuv_msgs_py.lifecycle import ExitCode, is_disk_full, write_failure
 
 from .cli import UsageError
 
-__all__ = ['check_out', 'is_run_folder', 'load_json', 'move_into', 'write_json']
+__all__ = ['check_out', 'full_disk_exit', 'is_run_folder', 'load_json', 'move_into',
+           'write_json']
 
 
 def check_out(out: Path, overwrite: bool) -> None:
@@ -80,3 +81,16 @@ def move_into(work: Path, out: Path) -> None:
     except OSError as err:
         print(f'run_fleet: the logs and reports stay in {work}: {write_failure(err)}',
               file=sys.stderr)
+
+
+def full_disk_exit(err: OSError) -> int:
+    """
+    Say that a launcher stopped on a full disk (one line) and return DISK_FULL.
+
+    For an ``except OSError`` around a run: any other OSError is raised again.
+    """
+    if not is_disk_full(err):
+        raise err
+    print(f'run_fleet: {write_failure(err)}; every node stopped; allowed --out on a disk '
+          'with free space', file=sys.stderr)
+    return ExitCode.DISK_FULL
