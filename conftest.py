@@ -2,15 +2,20 @@
 Shared test helpers.
 
 Every test that starts nodes gets its own ROS_DOMAIN_ID and stays on loopback, and runs with the
-test settings of :data:`TEST_SETTINGS` unless it asks for the production ones.
+test settings of :data:`TEST_SETTINGS` unless it asks for the production ones. The suite runs on
+pytest-xdist workers (pytest.ini); a test marked ``exclusive`` runs with no other test beside it
+(docs/faults.md, "Test settings").
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 from pathlib import Path
 import subprocess
 import sys
+import tempfile
 import time
 
 import pytest
@@ -50,12 +55,53 @@ def domain_for(salt: int) -> int:
     """
     from uuv_bringup.launch.rosenv import domain_is_free
 
+    worker, workers = _worker()
     start = (os.getpid() * 13 + salt * 7) % 101
     for k in range(101):
         d = 1 + (start + k) % 101
-        if domain_is_free(d):
+        if (d - 1) % workers == worker and domain_is_free(d):
             return d
     return 1 + start
+
+
+def _worker() -> tuple[int, int]:
+    """Return (this xdist worker's index, the number of workers); (0, 1) without xdist."""
+    name = os.environ.get('PYTEST_XDIST_WORKER', '')
+    if not name.startswith('gw'):
+        return 0, 1
+    return int(name[2:]), int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
+
+
+@contextlib.contextmanager
+def _machine_share(config, exclusive: bool):
+    """
+    Hold the machine shared with the other workers, or alone if ``exclusive``.
+
+    Two file locks of this test session (a gate and the machine): a test takes the machine
+    shared; an exclusive one first closes the gate (no new test starts) and then waits until the
+    running ones end. Without xdist: nothing to share.
+    """
+    info = getattr(config, 'workerinput', None)
+    if info is None:
+        yield
+        return
+    folder = Path(tempfile.gettempdir()) / f'uuv-pytest-{info["testrunuid"]}'
+    folder.mkdir(exist_ok=True)
+    with open(folder / 'gate', 'a') as gate, open(folder / 'machine', 'a') as machine:
+        fcntl.flock(gate, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        fcntl.flock(machine, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        fcntl.flock(gate, fcntl.LOCK_UN)
+        try:
+            yield
+        finally:
+            fcntl.flock(machine, fcntl.LOCK_UN)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """Run each test (set-up, call, tear-down) holding the machine: alone if marked exclusive."""
+    with _machine_share(item.config, item.get_closest_marker('exclusive') is not None):
+        yield
 
 
 def run(cmd: list[str], env: dict | None = None,

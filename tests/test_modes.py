@@ -49,7 +49,9 @@ def _report(out: Path, name: str) -> dict:
     return json.loads((out / 'reports' / f'{name}.json').read_text())
 
 
-@pytest.mark.parametrize('mode', ['default', 'compose', 'real-time', 'no-record'])
+@pytest.mark.parametrize('mode', ['default', 'compose',
+                                  pytest.param('real-time', marks=pytest.mark.exclusive),
+                                  'no-record'])
 def test_every_launcher_mode_runs_a_short_mission(mode, request, shared_run):
     """
     Each mode's short mission, checked alike: the session's run of that mission, shared.
@@ -113,6 +115,7 @@ def real_time_runs(tmp_path_factory):
     return runs
 
 
+@pytest.mark.exclusive  # real time: paced against the wall clock
 def test_real_time_5_s_runs_paced_and_records(real_time_runs):
     proc, out, launcher_wall = real_time_runs['1']
     assert proc.returncode == 0, proc.stderr

@@ -21,6 +21,18 @@ from uuv_bringup.launch.supervisor import Supervisor
 HERE = Path(__file__).resolve().parent
 STOPPED = (130, -signal.SIGINT)
 """A stopped stand-in: its handler's 130, or killed by SIGINT while it was still starting."""
+
+
+def _stopped(child, out: Path) -> bool:
+    """
+    Return whether a stand-in ended by the supervisor's SIGINT.
+
+    A SIGINT before the stand-in's handler is set (a loaded machine: Python still starting)
+    ends it with status 1 and a KeyboardInterrupt traceback in its log.
+    """
+    code = child.proc.returncode
+    log = out / 'logs' / child.log_path.name  # the work folder has moved into the run folder
+    return code in STOPPED or (code == 1 and 'KeyboardInterrupt' in log.read_text())
 ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
     filter(None, (str(HERE), os.environ.get('PYTHONPATH', '')))))
 
@@ -53,7 +65,8 @@ def test_a_plan_with_a_plant_ends_with_it_and_stops_the_rest(tmp_path):
     codes = {c.name: c.proc.returncode for c in end.children}
     # The nodes got SIGINT at the end (not "ended badly"); the recorder was drained (SIGUSR1).
     assert codes['plant'] == 0 and codes['recorder'] in (0, -signal.SIGUSR1)
-    assert codes['reference'] in STOPPED and codes['uuv_1/controller'] in STOPPED
+    assert all(_stopped(c, out) for c in end.children
+               if c.name in ('reference', 'uuv_1/controller'))
     assert sorted(p.name for p in out.iterdir()) == ['logs', 'reports', 'scenario.json', 'slices']
     assert 'fake node ends with 0' in (out / 'logs' / 'plant.log').read_text()
     assert not (tmp_path / '.work').exists()
@@ -74,9 +87,10 @@ def test_a_node_that_dies_before_the_plant_is_named(tmp_path):
 
 
 def test_a_full_disk_stops_every_node(tmp_path):
-    end, said, _ = _run(tmp_path, [_node('recorder', 'recorder', event='bag_failed'),
-                                   _node('plant', 'plant')])
-    assert end.reason == 'failed' and end.plant_code in STOPPED
+    end, said, out = _run(tmp_path, [_node('recorder', 'recorder', event='bag_failed'),
+                                     _node('plant', 'plant')])
+    plant = next(c for c in end.children if c.name == 'plant')
+    assert end.reason == 'failed' and _stopped(plant, out)
     assert said == ['run_fleet: a write failed (see below), stopping every node']
 
 
@@ -86,9 +100,9 @@ def test_a_signal_stops_every_node_and_gives_its_status(tmp_path, sig, status):
         threading.Timer(1.0, os.kill, (os.getpid(), sig)).start()
 
     handler = signal.getsignal(sig)
-    end, said, _ = _run(tmp_path, [_node('recorder', 'recorder'), _node('viewer', 'viewer'),
-                                   _node('plant', 'plant')], later)
+    end, said, out = _run(tmp_path, [_node('recorder', 'recorder'), _node('viewer', 'viewer'),
+                                     _node('plant', 'plant')], later)
     assert end.reason == 'signal' and end.signal_status == status
     assert said == [f'run_fleet: {signal.Signals(sig).name} received, stopping every node']
-    assert all(c.proc.returncode in STOPPED for c in end.children)  # the viewer at the very end
+    assert all(_stopped(c, out) for c in end.children)  # the viewer at the very end
     assert signal.getsignal(sig) is handler  # the launcher's own handler is back
