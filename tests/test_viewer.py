@@ -152,6 +152,29 @@ def test_a_client_subscribes_odometry_during_a_mission_and_decodes_it(tmp_path):
     assert rep['unreadable_messages'] == 0
 
 
+def test_a_sensors_run_is_drawn_from_the_truth(tmp_path):
+    """paper_sensors has no /uuv_i/odom (IMU, DVL, USBL instead): the view draws /uuv_i/pose_gt."""
+    out = tmp_path / 'run'
+    proc = _start(['--scenario', 'paper_sensors', '--view', '0', '--duration', '30',
+                   '--no-record', '--quiet'], env_with_domain(domain_for(1503)), out)
+    lines: list[str] = []
+    try:
+        s = viewer_client.watch(_url(proc, lines), ('/viewer/scene', '/viewer/position_error'),
+                                seconds=2.0, timeout_s=120.0, start_topic='/viewer/scene')
+        code = proc.wait(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert code == 0, ''.join(lines) + proc.stderr.read()
+    assert '/uuv_1/odom' not in s.channels and '/uuv_1/pose_gt' in s.channels
+    errors = [json.loads(m.payload) for m in s.on('/viewer/position_error')]
+    assert s.on('/viewer/scene') and errors
+    assert set(errors[-1]) == {'t_s', 'uuv_1', 'uuv_2', 'uuv_3'}
+    assert all(0 <= e['uuv_1'] < 100 for e in errors if 'uuv_1' in e)
+    rep = _report(out)
+    assert rep['received']['/uuv_3/pose_gt'] > 0 and rep['unreadable_messages'] == 0
+
+
 def test_without_a_client_the_viewer_subscribes_nothing_and_listens_on_loopback(tmp_path):
     out = tmp_path / 'run'
     proc = _start(['--view', '0', '--vehicles', '2', '--duration', '10', '--no-record'],

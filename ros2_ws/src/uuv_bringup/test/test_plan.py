@@ -100,13 +100,20 @@ def test_role_plant_starts_no_controller_but_writes_every_slice():
     assert len([f for f in plan.files if f.startswith('slices/')]) == 3
 
 
+@pytest.mark.parametrize('name', ['paper_noisy', 'paper_sensors'])
+def test_the_viewer_draws_the_truth_where_the_plant_publishes_it(name):
+    _, plan = _fleet(['--view', '0'], load_scenario(REPO / 'scenarios' / f'{name}.yaml'))
+    assert plan.node('viewer').params['truth'] is True  # a sensors run has no /uuv_i/odom
+
+
 def test_the_viewer_and_the_bag_options():
     _, plan = _fleet(['--view', '0', '--view-rate', '5', '--max-bag-size', '2',
                       '--max-bag-duration', '10'])
     assert [n.role for n in plan.nodes][:3] == ['recorder', 'reference', 'viewer']
     assert plan.node('viewer').params == {'vehicles': 3, 'host': '127.0.0.1', 'port': 0,
                                           'rate_hz': 5.0,
-                                          'report': '/nowhere/.run.x/reports/viewer.json'}
+                                          'report': '/nowhere/.run.x/reports/viewer.json',
+                                          'truth': False}
     rec = plan.node('recorder').params
     assert (rec['max_bag_size_mb'], rec['max_bag_duration_s'], rec['consensus']) == (
         2.0, 10.0, False)

@@ -33,6 +33,8 @@ def _stopped(child, out: Path) -> bool:
     code = child.proc.returncode
     log = out / 'logs' / child.log_path.name  # the work folder has moved into the run folder
     return code in STOPPED or (code == 1 and 'KeyboardInterrupt' in log.read_text())
+
+
 ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
     filter(None, (str(HERE), os.environ.get('PYTHONPATH', '')))))
 

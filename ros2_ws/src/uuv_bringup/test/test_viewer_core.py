@@ -80,6 +80,16 @@ def paper():
 # --------------------------------------------------------------------------- channels
 
 
+def test_with_the_truth_the_scene_is_drawn_from_pose_gt_which_the_recorder_records():
+    specs = {s.topic: s for s in vc.channels(2, truth=True)}
+    assert '/uuv_1/pose_gt' in specs and '/uuv_1/odom' not in specs
+    assert specs['/viewer/scene'].needs == specs['/viewer/position_error'].needs == {
+        '/uuv_1/pose_gt', '/uuv_2/pose_gt', '/reference/path', '/reference/formation',
+        '/mission/config'}
+    recorded = dict(names.recorded_topics(2, ground_truth=True, sensors=True))
+    assert all(recorded[t] == s.ros_type for t, s in specs.items() if s.ros_type)
+
+
 def test_channels_forward_the_fleet_topics_and_add_the_derived_ones():
     specs = {s.topic: s for s in vc.channels(2)}
     forwarded = {t: s.ros_type for t, s in specs.items() if s.ros_type}

@@ -197,7 +197,8 @@ def fleet_plan(sc: Scenario, o: FleetOptions) -> LaunchPlan:
     if o.view is not None:  # it serves clients; the mission never waits for it
         nodes.append(NodeSpec('viewer', 'uuv_bringup.viewer.viewer_node', 'viewer', {
             'vehicles': sc.n_vehicles, 'host': o.view.host, 'port': o.view.port,
-            'rate_hz': float(o.view.rate_hz), 'report': str(reports / 'viewer.json')}, o.env))
+            'rate_hz': float(o.view.rate_hz), 'report': str(reports / 'viewer.json'),
+            'truth': sc.ground_truth}, o.env))
     if o.controllers_here:
         nodes += _controllers(sc, o.work, o.env, o.compose, None)
     nodes.append(NodeSpec('plant', 'uuv_plant.plant_node', 'plant', {

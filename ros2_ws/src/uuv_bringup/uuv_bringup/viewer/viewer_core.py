@@ -46,6 +46,7 @@ __all__ = [
     'ERROR_TOPIC',
     'ChannelSpec',
     'channels',
+    'pose_leaf',
     'trigger_view_topic',
     'layout_topics',
     'ros2msg_schema',
@@ -98,7 +99,17 @@ def trigger_view_topic(i: int) -> str:
     return f'/viewer/{names.vehicle_name(i)}/trigger'
 
 
-def _fleet_topics(n: int) -> list[tuple[str, str]]:
+def pose_leaf(truth: bool) -> str:
+    """
+    Return the leaf of the odometry the scene is drawn from: ``odom``, or ``pose_gt`` (truth).
+
+    A run with measurement noise or a ``sensors`` section publishes the truth as
+    /uuv_i/pose_gt (a sensors run has no /uuv_i/odom at all); the view shows the truth then.
+    """
+    return names.POSE_GT if truth else names.ODOM
+
+
+def _fleet_topics(n: int, truth: bool) -> list[tuple[str, str]]:
     """(topic, ROS 2 type) of the fleet topics the viewer forwards, for n vehicles."""
     out = [
         (names.PATH_TOPIC, 'nav_msgs/msg/Path'),
@@ -107,20 +118,24 @@ def _fleet_topics(n: int) -> list[tuple[str, str]]:
     ]
     for i in range(1, n + 1):
         out += [
-            (names.vehicle_topic(i, names.ODOM), 'nav_msgs/msg/Odometry'),
+            (names.vehicle_topic(i, pose_leaf(truth)), 'nav_msgs/msg/Odometry'),
             (names.vehicle_topic(i, names.WRENCH), 'geometry_msgs/msg/WrenchStamped'),
             (names.vehicle_topic(i, names.TRIGGER), 'diagnostic_msgs/msg/DiagnosticArray'),
         ]
     return out
 
 
-def channels(n: int) -> list[ChannelSpec]:
-    """Return every channel the viewer advertises for a fleet of n vehicles, in order."""
+def channels(n: int, truth: bool = False) -> list[ChannelSpec]:
+    """
+    Return every channel the viewer advertises for a fleet of n vehicles, in order.
+
+    ``truth``: the vehicles' odometry is /uuv_i/pose_gt (:func:`pose_leaf`).
+    """
     if n < 1:
         raise ValueError(f'vehicles = {n}: allowed >= 1')
     out = [ChannelSpec(t, typ, frozenset({t}), t in names.LATCHED_TOPICS)
-           for t, typ in _fleet_topics(n)]
-    odom = {names.vehicle_topic(i, names.ODOM) for i in range(1, n + 1)}
+           for t, typ in _fleet_topics(n, truth)]
+    odom = {names.vehicle_topic(i, pose_leaf(truth)) for i in range(1, n + 1)}
     world = {names.PATH_TOPIC, names.FORMATION_TOPIC, names.CONFIG_TOPIC}
     out.append(ChannelSpec(SCENE_TOPIC, '', frozenset(odom | world)))
     out.append(ChannelSpec(ERROR_TOPIC, '', frozenset(odom | world)))

@@ -20,10 +20,10 @@ transient-local, and are sent again to each new subscriber. Each channel is thro
 
 At start it prints a status line for the launcher: ``{"event": "viewer", "url": ...}``.
 Parameters (read once, read-only): ``vehicles`` (>= 1), ``host``, ``port`` (0: any free
-port), ``rate_hz`` (> 0), ``report`` (JSON written at exit: messages received and sent per
-topic, the most fleet subscriptions held and for how long, the wall and CPU seconds of the
-process since it started serving; '' = none). A port that cannot be
-bound is one line, exit status 2.
+port), ``rate_hz`` (> 0), ``truth`` (the vehicles from /uuv_i/pose_gt), ``report`` (JSON
+written at exit: messages received and sent per topic, the most fleet subscriptions held and
+for how long, the wall and CPU seconds of the process since it started serving; '' = none).
+A port that cannot be bound is one line, exit status 2.
 """
 
 from __future__ import annotations
@@ -56,6 +56,9 @@ PARAMETERS = (
     Param('rate_hz', core.DEFAULT_RATE_HZ, 'messages per wall second on each channel, at most',
           '> 0 Hz', 0.0, math.inf, positive=True),
     Param('report', '', "JSON report written at exit; '' = none", "a file path or ''"),
+    Param('truth', False,
+          'draw the vehicles from /uuv_i/pose_gt (the truth) instead of /uuv_i/odom',
+          'true or false'),
 )
 """The viewer's ROS parameters (read-only, validated by rclpy and here)."""
 
@@ -95,7 +98,8 @@ class ViewerNode(Node):
         v = declare_parameters(self, PARAMETERS)
         self.n = int(v['vehicles'])
         self.report_path = v['report']
-        self.specs = core.channels(self.n)
+        self.leaf = core.pose_leaf(bool(v['truth']))
+        self.specs = core.channels(self.n, bool(v['truth']))
         self.demand = core.Demand(self.specs)
         self.throttle = core.Throttle(float(v['rate_hz']))
         self.view = core.FleetView(self.n)
@@ -148,7 +152,7 @@ class ViewerNode(Node):
         for topic in sorted(set(self.subs) - wanted):
             self.destroy_subscription(self.subs.pop(topic))
             changed = True
-        if not any(t.endswith('/' + names.ODOM) for t in self.subs):
+        if not any(t.endswith('/' + self.leaf) for t in self.subs):
             self.view.clear_trails()
         for topic in sorted(wanted - set(self.subs)):
             latched = topic in names.LATCHED_TOPICS
@@ -195,7 +199,7 @@ class ViewerNode(Node):
         if parsed is None:
             return
         i, leaf = parsed
-        if leaf == names.ODOM:
+        if leaf == self.leaf:
             self.view.odometry(i, data)
             if self.throttle.offer(_TIME_KEY, True, now) is not None:
                 self._send_time()  # the clock first: the scene is never ahead of it
