@@ -120,6 +120,24 @@ def test_filter_keeps_nominal_when_far_and_brakes_when_close():
     assert acted and u[0] <= (2.1 ** 2 - 4.0) / 4.0 / 2.1 + 1e-9
 
 
+def test_formation_moving_along_its_line_of_centres_is_not_braked():
+    # Slots 4 m apart (2 D_s), the team moving at 1 m/s towards the vehicle ahead: the
+    # barrier split around the team velocity leaves u alone; split on the absolute
+    # velocity it brakes (4 * 1 > gamma h / 4 = 3), which cost the formation 0.6 m.
+    spec = SafetySpec()
+    v0 = np.array([0.0, 1.0])
+    u, acted = filter_velocity([0, 0], v0, [np.array([0.0, 4.0]), np.array([0.0, -4.0])],
+                               spec, v_team=v0)
+    assert not acted and u == pytest.approx(v0)
+    u, acted = filter_velocity([0, 0], v0, [np.array([0.0, 4.0])], spec)
+    assert acted and u[1] < 0.8
+    # closing on it relative to the team: braked to the barrier's bound
+    u, acted = filter_velocity([0, 0], v0 + [0.0, 1.0], [np.array([0.0, 2.5])],
+                               SafetySpec(starboard_gain=0.0), v_team=v0)
+    bound = (2.5 ** 2 - 4.0) / 4.0 / 2.5 - spec.team_velocity_margin_mps / 2.0
+    assert acted and u[1] - v0[1] == pytest.approx(bound)
+
+
 def _head_on(starboard_gain):
     """Two single integrators swap places along one line, each filtering its velocity."""
     spec = SafetySpec(starboard_gain=starboard_gain)

@@ -212,6 +212,7 @@ class CoordinatedPathFollowing:
         """Return the slot's pose and world velocity at path parameter gamma, moving gamma_dot."""
         eta_d, deta = self.path.evaluate1(gamma)
         eta_d, deta = np.array(eta_d), np.array(deta)
+        self._tangent = deta  # d eta_d / d gamma (the team velocity at pace 1)
         deta = deta * gamma_dot
         d = self.offset
         if self.frame == 'heading':
@@ -247,7 +248,8 @@ class CoordinatedPathFollowing:
         if self.safe is None:
             ref, nu_d = goal, goal_dot
         else:
-            p_r, u = self.safe.step(eta_i, goal[:2], goal_dot[:2], self.sensed)
+            v_team = self._tangent[:2] * self.pace.pace(t)
+            p_r, u = self.safe.step(eta_i, goal[:2], goal_dot[:2], self.sensed, v_team)
             ref = np.array([p_r[0], p_r[1], goal[2]])
             nu_d = np.array([u[0], u[1], goal_dot[2]])
         self.gamma_t = self.gamma  # gamma at t (what a frame stamped t carries)

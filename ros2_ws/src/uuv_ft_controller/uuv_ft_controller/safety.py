@@ -3,10 +3,15 @@ Decentralised safety filter: reciprocal control barrier functions on the referen
 
 Wang, Ames, Egerstedt, "Safety barrier certificates for collisions-free multirobot systems",
 IEEE T-RO 33(3), 2017: for each pair, h_ij = |p_i - p_j|^2 - D_s^2 and
-h_dot = 2 (p_i - p_j)^T (u_i - u_j) >= -gamma h; each vehicle takes half
-(reciprocal: every vehicle runs the same filter), (p_i - p_j)^T u_i >= -gamma h / 4, and
-solves min |u - u_nom|^2 under these half-planes and a speed cap (an octagon of radius
-``max_speed_mps``) with Hildreth's method (dual coordinate ascent, exact for a QP with
+h_dot = 2 (p_i - p_j)^T (u_i - u_j) >= -gamma h. h_dot holds relative velocities only, so
+the split is made in the frame moving with the team velocity v_0 every vehicle computes
+from the shared plan (the path's velocity at its gamma times its pace): each vehicle takes
+half (reciprocal), (p_i - p_j)^T (u_i - v_0) >= -gamma h / 4 + |p_i - p_j| eps / 2, eps
+(``team_velocity_margin_mps``) bounding how far two vehicles' v_0 may differ. Split on the
+absolute u_i instead (v_0 = 0), a formation moving along its own line of centres at speed
+V with spacing d is braked once V d > gamma h / 4 (1 m/s, 4 m, D_s 2 m: always). Then
+min |u - u_nom|^2 under these half-planes and a speed cap (an octagon of radius
+``max_speed_mps``) by Hildreth's method (dual coordinate ascent, exact for a QP with
 linear inequalities). p_i is the vehicle's own measured position, p_j what its
 range-and-bearing sensor (uuv_plant.range_sensor) reports within ``sensing_range_m``.
 
@@ -14,8 +19,10 @@ The filtered u moves a reference point p_r (p_r_dot = u) that the backstepping l
 tracks (eta_e = eta - p_r, nu_d = u, so d/dt eta_e = eta_dot - nu_d holds); p_r starts at
 the vehicle and is pulled to its slot at ``reference_gain``, so no slot far away makes the
 vehicle cut through the team. Head-on meetings: the symmetric QP stalls both vehicles on the
-line of centres; each one first turns the closing part of u_nom to its right (starboard,
-COLREGs rule 14), so two vehicles meeting head-on pass port to port. Nothing here imports ROS.
+line of centres; each one first turns the closing part of u_nom - v_0 to its right
+(starboard, COLREGs rule 14), so two vehicles meeting head-on pass port to port; a closing
+speed below eps is not a meeting (a formation in its slots, seen through sensor noise).
+Nothing here imports ROS.
 """
 
 from __future__ import annotations
@@ -60,11 +67,18 @@ def hildreth(u_nom: np.ndarray, A: np.ndarray, b: np.ndarray,
     return np.array([ux, uy])
 
 
-def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec) -> tuple[np.ndarray, bool]:
-    """Return (u, acted): u_nom made safe against the ``sensed`` positions (module docstring)."""
+def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec,
+                    v_team=(0.0, 0.0)) -> tuple[np.ndarray, bool]:
+    """
+    Return (u, acted): u_nom made safe against the ``sensed`` positions (module docstring).
+
+    ``v_team``: the team velocity v_0 (m/s, world) the split is made around.
+    """
     p_i = np.asarray(p_i, dtype=float)
+    v0 = np.asarray(v_team, dtype=float)
     u = np.asarray(u_nom, dtype=float).copy()
     ds, act = spec.distance_m, STARBOARD_RANGE * spec.distance_m
+    eps = spec.team_velocity_margin_mps
     rows, rhs = [], []
     for p_j in sensed:
         delta = p_i - np.asarray(p_j, dtype=float)
@@ -72,11 +86,13 @@ def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec) -> tuple[np.ndarray, b
         if d > spec.sensing_range_m or d == 0.0:
             continue
         n = -delta / d  # towards j
-        closing = float(u @ n)
-        if closing > 0.0 and d < act:  # starboard rule: turn the closing part to the right
+        closing = float((u - v0) @ n)
+        if closing > eps and d < act:  # starboard rule: turn the closing part to the right
             u = u + spec.starboard_gain * closing * np.array([n[1], -n[0]])
+        # -delta^T (u - v0) <= gamma h / 4 - d eps / 2
         rows.append(-delta)
-        rhs.append(spec.cbf_rate_per_s * (d * d - ds * ds) / 4.0)
+        rhs.append(spec.cbf_rate_per_s * (d * d - ds * ds) / 4.0 - d * eps / 2.0
+                   - float(delta @ v0))
     A = np.array(rows).reshape(-1, 2)
     b = np.array(rhs)
     cap = spec.max_speed_mps
@@ -99,7 +115,8 @@ class SafeReference:
         self.samples = 0
         self.acted = 0
 
-    def step(self, eta, goal_xy, goal_vel_xy, sensed) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, eta, goal_xy, goal_vel_xy, sensed,
+             v_team=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
         """Return (p_r at this sample, its velocity u); p_r advances by dt u for the next."""
         eta = np.asarray(eta, dtype=float)
         if self.p_r is None:
@@ -108,7 +125,7 @@ class SafeReference:
         sp = float(np.hypot(u_nom[0], u_nom[1]))
         if sp > self.spec.max_speed_mps:
             u_nom = u_nom * (self.spec.max_speed_mps / sp)
-        u, acted = filter_velocity(eta[:2], u_nom, sensed, self.spec)
+        u, acted = filter_velocity(eta[:2], u_nom, sensed, self.spec, v_team)
         self.samples += 1
         self.acted += int(acted)
         p_now = self.p_r.copy()

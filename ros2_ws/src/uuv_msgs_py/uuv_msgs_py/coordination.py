@@ -69,7 +69,9 @@ class SafetySpec:
     ``distance_m`` D_s (h = |p_i - p_j|^2 - D_s^2), ``sensing_range_m``, ``max_speed_mps``
     (cap of the filtered velocity), ``cbf_rate_per_s`` (the class-K gain), ``sensor_rate_hz``,
     ``range_noise_m`` and ``bearing_noise_rad`` (1 sigma) of the range-and-bearing sensor
-    (uuv_plant.range_sensor), ``starboard_gain`` of the head-on rule, ``seed``.
+    (uuv_plant.range_sensor), ``starboard_gain`` of the head-on rule, ``seed``,
+    ``team_velocity_margin_mps``: the most two vehicles' team velocities v_0 may differ (the
+    barrier is split around v_0, safety.py).
     """
 
     enabled: bool = True
@@ -82,6 +84,7 @@ class SafetySpec:
     bearing_noise_rad: float = 0.0175
     starboard_gain: float = 0.5
     seed: int = 0
+    team_velocity_margin_mps: float = 0.1
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -105,6 +108,7 @@ _SAFETY_RULES = {
     'bearing_noise_rad': (lambda x: 0 <= x <= 1, 'in [0, 1] rad'),
     'starboard_gain': (lambda x: 0 <= x <= 10, 'in [0, 10]'),
     'seed': (lambda x: float(x).is_integer() and 0 <= x <= 2 ** 53, 'an integer in 0..2**53'),
+    'team_velocity_margin_mps': (lambda x: 0 <= x <= 10, 'in [0, 10] m/s'),
 }
 
 

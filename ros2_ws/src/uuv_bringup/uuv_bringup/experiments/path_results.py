@@ -136,8 +136,8 @@ def main(argv=None) -> int:
         dur = 60.0 if name == 'consensus_star30' else a.duration
         r = measure(variant(name, announced, safety, dur, channel))
         out[case] = r
-        print(f'{case:32s} worst pair from 60 s {r["worst_pair_from_60_m"]:.3f} m, RMS '
-              f'{r["rms_pair_from_60_m"]:.4f} m, {r["broadcasts_per_vehicle_s"]:.4f} bc/s/veh, '
+        print(f'{case:32s} worst pair from 60 s {r["worst_pair_from_60_m"]:.4f} m, RMS '
+              f'{r["rms_pair_from_60_m"]:.5f} m, {r["broadcasts_per_vehicle_s"]:.4f} bc/s/veh, '
               f'min dist {r["min_distance_m"]:.3f} m (initial {r["min_initial_distance_m"]:.3f}, '
               f'margin {r["separation_margin_m"]:+.3f}), safety acted '
               f'{r["safety_acted_share"]:.3f}, causes {r["causes"]}, {r["wall_s"]:.0f} s wall',
