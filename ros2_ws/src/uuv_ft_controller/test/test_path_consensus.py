@@ -53,6 +53,7 @@ def _run_ring(delay_s, n=5, t_end=80.0, period_s=2.0):
                     k=2.0) for i in range(1, n + 1)]
     for s, g0 in zip(srcs, [0.0, 3.0, -2.0, 5.0, 1.0]):
         s.gamma = g0
+        s.heard = {}  # gammas off the plan: the plan's frames (gamma 0 at 0) do not hold
     queue = []
     spread = []
     dt = 0.01
@@ -89,19 +90,40 @@ def test_consensus_error_predicts_neighbours_with_the_pace():
     assert s.consensus_error(30.0) == pytest.approx(-5.0)
 
 
-def test_trigger_speaks_first_on_news_and_on_silence_only():
+def _trigger_run(listeners, heard_version=None, samples=1000):
     ch = CHANNEL_PRESETS['ideal']
     spec = CoordinationSpec(max_silence_s=5.0)
     pace = PaceKnowledge((), (SpeedSegment(2.0, 3.0, 0.8),), lead_s=1.0)
-    src = _source(1, [], 1.0, pace, k=0.5)
-    trig = PathBroadcastTrigger(spec, ch, 1, 1, 0.01, 1.0)
+    src = _source(1, [(2, 1.0)], 1.0, pace, k=0.5)
+    trig = PathBroadcastTrigger(spec, ch, 1, 2, 0.01, 1.0, listeners)
     fired = []
-    for k in range(1000):
-        src.errors(k * 0.01, np.zeros((1, 3)))
+    for k in range(samples):
+        t = k * 0.01
+        before = src.pace.version
+        src.errors(t, np.zeros((1, 3)))
+        if heard_version is not None:  # the listener's frame, carrying the version it knows
+            v = heard_version(before, src.pace.version)
+            src.receive(PathFrame(2, k + 1, t, src.gamma_t, 1.0, v, 0.0, 1.0, 0.0, 0.0, 0.0))
         if trig.speak(k, src, np.zeros(3)) is not None:
             fired.append(k)
-    assert trig.causes['first'] == 1 and trig.causes['pace'] == 2
-    assert trig.causes.get('drift', 0) == 0 and fired == [0, 200, 300, 800]
+    return trig, fired
+
+
+def test_trigger_speaks_on_news_repeats_it_and_keeps_alive():
+    # The plan is the first frame: nothing at k = 0. A change at 2 s and at 3 s (the pinned
+    # vehicle learns both), each told and repeated at the next opportunity (ideal channel:
+    # every sample), then silent until max_silence_s (5 s) after the last frame.
+    trig, fired = _trigger_run(None)
+    assert fired == [200, 201, 300, 301, 801]
+    assert trig.causes == {'pace': 2, 'repeat': 2, 'silence': 1}
+    # a listener that carries the change shows it: no repeat
+    trig, fired = _trigger_run((2,), heard_version=lambda before, now: before)
+    assert fired == [200, 300, 800] and 'repeat' not in trig.causes
+    # a listener that learnt it elsewhere as soon as the pinned vehicle did: not even told
+    trig, fired = _trigger_run((2,), heard_version=lambda before, now: now)
+    assert fired == [500] and trig.causes == {'silence': 1}
+    # nobody listens: never speaks
+    assert _trigger_run(())[1] == []
 
 
 def test_hildreth_matches_a_projection():

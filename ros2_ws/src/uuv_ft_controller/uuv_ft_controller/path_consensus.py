@@ -68,6 +68,11 @@ class PathFrame:
         s, q, st, g, p, v, ta, cp, x, y, psi = struct.unpack(FRAME_FORMAT, data)
         return cls(s, q, st / 1e3, g, p / 1e4, v, ta / 1e3, cp / 1e4, x, y, psi / 1e4)
 
+    @classmethod
+    def plan(cls, sender: int) -> 'PathFrame':
+        """Return what the shared plan says of ``sender`` before any frame: gamma 0 at t 0."""
+        return cls(int(sender), 0, 0.0, 0.0, 1.0, 0, 0.0, 1.0, 0.0, 0.0, 0.0)
+
     def quantised(self) -> 'PathFrame':
         """Return the frame as a receiver decodes it (float32 and fixed-point rounding)."""
         return PathFrame.unpack(self.pack())
@@ -172,7 +177,8 @@ class CoordinatedPathFollowing:
         self.gamma = 0.0
         self.gamma_t = 0.0
         self.gamma_dot = pace.pace(0.0)
-        self.heard: dict[int, PathFrame] = {}
+        # the plan is everyone's first frame (gamma_j(0) = 0): predicted from t = 0 on
+        self.heard: dict[int, PathFrame] = {j: PathFrame.plan(j) for j in self.weights}
         self.safe = (SafeReference(safety, spec.reference_gain_per_s, dt)
                      if safety is not None and safety.enabled else None)
         self.sensed: list[np.ndarray] = []
@@ -195,7 +201,7 @@ class CoordinatedPathFollowing:
         return True
 
     def consensus_error(self, t: float) -> float:
-        """e_i (module docstring), s of path time; 0 with nothing heard and not pinned."""
+        """e_i (module docstring), s of path time; 0 with no neighbour and not pinned."""
         acc, total = 0.0, 0.0
         W = self.pace.integral
         wt = W(t)
@@ -262,13 +268,18 @@ class PathBroadcastTrigger:
     """
     When a vehicle broadcasts its :class:`PathFrame` (at a medium-access opportunity).
 
-    First opportunity; a pace change it has not yet told; the receivers' prediction of its
-    gamma (its last frame advanced with its pace) off by ``drift_m`` along the path; or
-    ``max_silence_s`` without a frame (a sender cannot know a frame was lost).
+    The plan is everyone's first frame (gamma 0 at t 0), so a vehicle speaks only for: a
+    pace change its listeners have not shown they know ('pace'), told again at the next
+    ``news_repeats`` opportunities unless every listener has shown it meanwhile ('repeat': a
+    sender cannot know a frame was lost; a listener it hears shows a change by carrying it);
+    the receivers' prediction of its gamma (its last frame advanced with its pace) off by
+    ``drift_m`` along the path ('drift'); ``max_silence_s`` without a frame ('silence').
+    ``listeners``: the vehicles that hear it (None: unknown, never shown); with none it never
+    speaks.
     """
 
     def __init__(self, spec: CoordinationSpec, channel, vehicle: int, n_vehicles: int,
-                 dt: float, speed_mps: float) -> None:
+                 dt: float, speed_mps: float, listeners=None) -> None:
         self.spec = spec
         self.channel = channel
         self.vehicle = int(vehicle)
@@ -277,32 +288,54 @@ class PathBroadcastTrigger:
         self.dt_ns = int(round(dt * 1e9))
         self.airtime_ns = int(round(channel.airtime_s * 1e9))
         self.speed = float(speed_mps)
+        self.listeners = None if listeners is None else tuple(int(j) for j in listeners)
         self.busy_until_ns = 0
         self.seq = 0
-        self.last: PathFrame | None = None
+        self.last = PathFrame.plan(self.vehicle)
+        self.told = 0  # the latest change version told (or shown by every listener)
+        self.repeats_left = 0
         self.causes: dict[str, int] = {}
+
+    def shown(self, src: CoordinatedPathFollowing, version: int) -> bool:
+        """Return True if every listener's last frame that ``src`` heard carries ``version``."""
+        if self.listeners is None:
+            return False
+        heard = src.heard
+        return all(j in heard and heard[j].version >= version % 256 for j in self.listeners)
+
+    def _cause(self, t: float, src: CoordinatedPathFollowing, version: int) -> str:
+        if version > self.told:
+            if not self.shown(src, version):
+                return 'pace'
+            self.told, self.repeats_left = version, 0
+        if self.repeats_left > 0:
+            if not self.shown(src, version):
+                return 'repeat'
+            self.repeats_left = 0
+        W = src.pace.integral
+        hat = self.last.gamma + W(t) - W(self.last.stamp_s)
+        if self.speed * abs(hat - src.gamma_t) >= self.spec.drift_m:
+            return 'drift'
+        if (self.spec.max_silence_s > 0
+                and t - self.last.stamp_s >= self.spec.max_silence_s - 1e-9):
+            return 'silence'
+        return ''
 
     def speak(self, k: int, src: CoordinatedPathFollowing, eta) -> PathFrame | None:
         """Return the frame to send at sample k, or None."""
+        if self.listeners == ():
+            return None  # nobody hears it (the last vehicle of a directed chain)
         if not self.channel.may_start(self.vehicle, self.n, k, self.dt_ns, self.busy_until_ns):
             return None
         t = k * self.dt
         version, t_apply, factor = src.pace.latest()
-        cause = ''
-        if self.last is None:
-            cause = 'first'
-        elif version != self.last.version:
-            cause = 'pace'
-        else:
-            W = src.pace.integral
-            hat = self.last.gamma + W(t) - W(self.last.stamp_s)
-            if self.speed * abs(hat - src.gamma_t) >= self.spec.drift_m:
-                cause = 'drift'
-            elif (self.spec.max_silence_s > 0
-                  and t - self.last.stamp_s >= self.spec.max_silence_s - 1e-9):
-                cause = 'silence'
+        cause = self._cause(t, src, version)
         if not cause:
             return None
+        if version > self.told:
+            self.told, self.repeats_left = version, self.spec.news_repeats
+        else:
+            self.repeats_left = max(0, self.repeats_left - 1)
         self.seq += 1
         eta = np.asarray(eta, dtype=float).reshape(3)
         frame = PathFrame(self.vehicle, self.seq, t, src.gamma_t, src.pace.pace(t), version,

@@ -48,7 +48,9 @@ class CoordinationSpec:
     a pace change it learns at t from t + pace_lead_s, the time the news takes to cross the
     graph (0: at once); ``drift_m``: broadcast when the neighbours' prediction of one's gamma
     drifts by this much along the path; ``max_silence_s``: broadcast after this long silent;
-    ``reference_gain_per_s``: how fast the safe reference point is pulled to its slot.
+    ``reference_gain_per_s``: how fast the safe reference point is pulled to its slot;
+    ``news_repeats``: a pace change is told again at this many next opportunities unless
+    every listener has shown it (a lost frame cannot be known otherwise).
     """
 
     k_gamma_per_s: float = 0.5
@@ -56,6 +58,7 @@ class CoordinationSpec:
     drift_m: float = 0.1
     max_silence_s: float = 30.0
     reference_gain_per_s: float = 0.5
+    news_repeats: int = 1
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -96,6 +99,7 @@ _COORD_RULES = {
     'drift_m': (lambda x: x > 0, '> 0 m'),
     'max_silence_s': (lambda x: x >= 0, '>= 0 s (0: never)'),
     'reference_gain_per_s': (lambda x: 0 < x <= 50, 'in (0, 50] 1/s'),
+    'news_repeats': (lambda x: float(x).is_integer() and 0 <= x <= 10, 'an integer in 0..10'),
 }
 
 _SAFETY_RULES = {

@@ -43,8 +43,13 @@ CROSSING = {
 
 
 def variant(name: str, announced: bool | None = False, safety: bool = True,
-            duration: float = 120.0, channel: str | None = None) -> Scenario:
-    """Return shipped scenario ``name`` (or 'crossing') with content path, pace and safety."""
+            duration: float = 120.0, channel: str | None = None,
+            channel_seed: int | None = None) -> Scenario:
+    """
+    Return shipped scenario ``name`` (or 'crossing') with content path, pace and safety.
+
+    ``channel``: a preset instead of the scenario's; ``channel_seed``: the channel's draws.
+    """
     if name == 'crossing':
         data = json.loads(json.dumps(CROSSING))
         gains = read_mission_file(paths.scenario_file('consensus_chain10'))['gains']
@@ -57,6 +62,8 @@ def variant(name: str, announced: bool | None = False, safety: bool = True,
     comm['broadcast'] = {'content': 'path'}
     if channel is not None:
         comm['channel'] = channel
+    if channel_seed is not None:
+        comm['channel'] = {'preset': comm['channel'], 'seed': int(channel_seed)}
     data['communication'] = comm
     path = dict(data['path'])
     if announced is not None:
@@ -124,17 +131,27 @@ def main(argv=None) -> int:
     ap.add_argument('--duration', type=float, default=120.0)
     ap.add_argument('--cases', default=','.join(CASES),
                     help='comma-separated: ' + ', '.join(CASES))
+    ap.add_argument('--seeds', default=None,
+                    help="comma-separated channel seeds (default: the scenario's)")
     ap.add_argument('--json', default=None)
     a = ap.parse_args(argv)
     out = {}
-    for case in a.cases.split(','):
-        if case not in CASES:
-            print(f'--cases: {case!r}: allowed {", ".join(CASES)}')
-            return 2
+    cases = a.cases.split(',')
+    bad = [c for c in cases if c not in CASES]
+    if bad:
+        print(f'--cases: {bad[0]!r}: allowed {", ".join(CASES)}')
+        return 2
+    try:
+        seeds = [None] if a.seeds is None else [int(x) for x in a.seeds.split(',')]
+    except ValueError:
+        print(f'--seeds = {a.seeds!r}: allowed comma-separated integers')
+        return 2
+    for case, seed in ((c, s) for c in cases for s in seeds):
         name, announced, safety = CASES[case]
         channel = 'harsh' if case.endswith('harsh') else None
         dur = 60.0 if name == 'consensus_star30' else a.duration
-        r = measure(variant(name, announced, safety, dur, channel))
+        r = measure(variant(name, announced, safety, dur, channel, seed))
+        case = case if seed is None else f'{case}@{seed}'
         out[case] = r
         print(f'{case:32s} worst pair from 60 s {r["worst_pair_from_60_m"]:.4f} m, RMS '
               f'{r["rms_pair_from_60_m"]:.5f} m, {r["broadcasts_per_vehicle_s"]:.4f} bc/s/veh, '

@@ -55,7 +55,7 @@ class PathNetwork:
         self.sources = [CoordinatedPathFollowing(**path_knowledge(scenario, i))
                         for i in range(1, n + 1)]
         self.triggers = [PathBroadcastTrigger(spec, comm.channel, i, n, self.dt,
-                                              scenario.path.speed_mps)
+                                              scenario.path.speed_mps, comm.listeners(i))
                          for i in range(1, n + 1)]
         dt_ns = int(round(self.dt * 1e9))
         self.channel = AcousticChannel(comm.channel, n,
