@@ -32,6 +32,8 @@ __all__ = [
     'MinDistance',
     'time_average_age',
     'min_distance',
+    'Separation',
+    'separation',
     'check_outcomes',
     'channel_metrics',
     'consensus_summary',
@@ -190,6 +192,53 @@ def min_distance(eta: np.ndarray, t: np.ndarray | None = None) -> MinDistance:
             if t is not None:
                 t_s[i] = float(np.asarray(t)[index[i]])
     return MinDistance(dist, index, t_s, other)
+
+
+class Separation(NamedTuple):
+    """Distances between vehicles over a run against the floor min(floor_m, initial)."""
+
+    closest_m: np.ndarray
+    """(K, N) each vehicle's distance to its nearest other vehicle at each sample (m)."""
+    margin_m: float
+    """Smallest d_ij(t) - min(floor_m, d_ij(0)) over every pair and sample (m; >= 0: held)."""
+    pair: tuple[int, int]
+    """The pair (1-based) of that smallest margin."""
+    index: int
+    """The sample index of that smallest margin."""
+    min_distance_m: float
+    """Smallest distance between any two vehicles over the run (m)."""
+
+
+def separation(eta: np.ndarray, floor_m: float = 1.0, chunk: int = 2000) -> Separation:
+    """
+    Return the :class:`Separation` of world poses ``eta`` (K, N, 3), N >= 2 (planar).
+
+    A pair's floor is min(``floor_m``, its distance at the first sample) (issue 24: every
+    pair at least min(1 m, initial distance) apart at every sample); ``chunk`` samples at
+    a time keep the (K, N, N) distances out of memory.
+    """
+    p = np.asarray(eta, dtype=float)[:, :, :2]
+    k, n = p.shape[:2]
+    if n < 2 or k == 0:
+        raise ValueError(f'eta has {k} samples of {n} vehicles: allowed N >= 2, K >= 1')
+    iu = np.triu_indices(n, 1)
+    d0 = np.linalg.norm(p[0, :, None] - p[0, None], axis=-1)
+    floor = np.minimum(float(floor_m), d0)
+    closest = np.empty((k, n))
+    best = (math.inf, 0, 0)
+    dmin = math.inf
+    for a in range(0, k, chunk):
+        d = np.linalg.norm(p[a:a + chunk, :, None] - p[a:a + chunk, None], axis=-1)
+        m = (d - floor)[:, iu[0], iu[1]]
+        flat = int(np.argmin(m))
+        if m.flat[flat] < best[0]:
+            best = (float(m.flat[flat]), a + flat // m.shape[1], flat % m.shape[1])
+        dmin = min(dmin, float(d[:, iu[0], iu[1]].min()))
+        d[:, np.arange(n), np.arange(n)] = np.inf
+        closest[a:a + chunk] = d.min(axis=2)
+    q = best[2]
+    return Separation(closest, best[0], (int(iu[0][q]) + 1, int(iu[1][q]) + 1), int(best[1]),
+                      dmin)
 
 
 # ------------------------------------------------------------------ channel

@@ -38,6 +38,7 @@ __all__ = [
     'plot_topology',
     'plot_broadcast_timeline',
     'plot_formation_errors',
+    'plot_separation',
     'bag_title',
     'bag_legend',
 ]
@@ -502,6 +503,50 @@ def plot_formation_errors(
     ax1.set_xlabel('t (s)')
     fig.suptitle('Formation errors: |p_i - slot_i| and |(p_i - p_j) - desired(i, j)|',
                  fontsize=10)
+    fig.tight_layout()
+    return _save(fig, Path(path))
+
+
+def plot_separation(t: np.ndarray, sep: cm.Separation, path: str | Path,
+                    safety_distance_m: float | None = None, floor_m: float = 1.0,
+                    title: str = '') -> Path:
+    """
+    Draw each vehicle's distance to its nearest other vehicle against ``t`` (K,) (s) (PNG).
+
+    ``sep`` from :func:`consensus_metrics.separation`; a colour map with a colour bar beyond
+    ten vehicles (a legend for fewer); the floor ``floor_m``, the safety distance and the
+    pair of the smallest margin are marked.
+    """
+    t = np.asarray(t, dtype=float)
+    n = sep.closest_m.shape[1]
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    cmap = plt.get_cmap('viridis')
+    for i in range(n):
+        c = _color(i) if n <= 10 else cmap(i / max(1, n - 1))
+        ax.plot(t, sep.closest_m[:, i], color=c, lw=0.9, label=vehicle_name(i + 1))
+    ax.axhline(floor_m, color='r', ls='--', lw=0.9, label=f'floor min({floor_m:g} m, initial)')
+    if safety_distance_m is not None:
+        ax.axhline(safety_distance_m, color='k', ls=':', lw=0.9,
+                   label=f'safety distance {safety_distance_m:g} m')
+    i, j = sep.pair
+    ax.plot(t[sep.index], sep.closest_m[sep.index, i - 1], 'kx', ms=8,
+            label=f'smallest margin {sep.margin_m:+.3f} m ({i}-{j})')
+    top = float(np.nanpercentile(sep.closest_m, 99)) if sep.closest_m.size else 1.0
+    ax.set_ylim(0.0, max(top, floor_m, safety_distance_m or 0.0) * 1.15)
+    ax.set_xlim(t[0], t[-1])
+    ax.set_xlabel('t (s)')
+    ax.set_ylabel('distance to the nearest vehicle (m)')
+    ax.grid(True, alpha=0.3)
+    handles, labels = ax.get_legend_handles_labels()
+    if n > 10:  # the vehicles by colour bar, the marks by legend
+        sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(1, n))
+        fig.colorbar(sm, ax=ax, label='vehicle')
+        handles, labels = handles[n:], labels[n:]
+    if n <= 10:
+        ax.legend(handles, labels, fontsize=7, loc='upper left', bbox_to_anchor=(1.0, 1.0))
+    else:  # inside, below the floor, where no curve should be
+        ax.legend(handles, labels, fontsize=7, loc='lower right')
+    ax.set_title(title or 'Separation on the true positions', fontsize=10)
     fig.tight_layout()
     return _save(fig, Path(path))
 

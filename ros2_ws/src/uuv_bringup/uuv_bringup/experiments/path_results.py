@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 import time
 
 import numpy as np
@@ -74,8 +75,12 @@ def variant(name: str, announced: bool | None = False, safety: bool = True,
     return Scenario.from_mapping(data)
 
 
-def measure(sc: Scenario, t_from: float = 60.0) -> dict:
-    """Run ``sc`` on the batch core and return the figures (module docstring)."""
+def measure(sc: Scenario, t_from: float = 60.0, figure: Path | None = None) -> dict:
+    """
+    Run ``sc`` on the batch core and return the figures (module docstring).
+
+    ``figure``: a PNG of the distances over time (figures.plot_separation) is drawn there.
+    """
     from uuv_bringup.sim.batch import simulate
     t0 = time.perf_counter()
     res = simulate(sc)
@@ -88,21 +93,26 @@ def measure(sc: Scenario, t_from: float = 60.0) -> dict:
     err = cm.pair_errors(res.eta, sc.offsets(), pairs)
     late = res.t >= t_from
     per_pair = err[late].max(axis=0) if late.any() else np.zeros(len(pairs))
+    worst = int(np.argmax(per_pair))
+    t_worst = float(res.t[late][np.argmax(err[late][:, worst])]) if late.any() else 0.0
     d0 = np.linalg.norm(sc.eta0()[:, None, :2] - sc.eta0()[None, :, :2], axis=-1)
-    p = res.eta[:, :, :2]
-    d = np.linalg.norm(p[:, :, None] - p[:, None], axis=-1)
-    iu = np.triu_indices(n, 1)
-    floor = np.minimum(1.0, d0[iu])
-    margin = (d[:, iu[0], iu[1]] - floor).min()
+    sep = cm.separation(res.eta)
+    if figure is not None:
+        from uuv_bringup.analysis.figures import plot_separation
+        ds = sc.safety.distance_m if sc.safety is not None and sc.safety.enabled else None
+        plot_separation(res.t, sep, figure, ds, title=f'{figure.stem}: nearest vehicle, '
+                        'true positions (batch core)')
     st = res.coordination_stats or {}
     return {
         'scenario': sc.name, 'vehicles': n, 'pairs': len(pairs),
-        'worst_pair_from_60_m': float(per_pair.max()),
+        'worst_pair_from_60_m': float(per_pair.max()), 'worst_pair': list(pairs[worst]),
+        'worst_pair_t_s': t_worst,
         'rms_pair_from_60_m': float(np.sqrt(np.mean(err[late] ** 2))) if late.any() else 0.0,
         'broadcasts_per_vehicle_s': float(res.broadcast.sum() / n / sc.mission_duration_s),
-        'min_distance_m': float(d[:, iu[0], iu[1]].min()),
-        'min_initial_distance_m': float(d0[iu].min()),
-        'separation_margin_m': float(margin),
+        'min_distance_m': sep.min_distance_m,
+        'min_initial_distance_m': float(d0[np.triu_indices(n, 1)].min()),
+        'separation_margin_m': sep.margin_m, 'margin_pair': list(sep.pair),
+        'margin_t_s': float(res.t[sep.index]),
         'safety_acted_share': float(np.mean(st.get('safety_acted_share', [0.0]))),
         'causes': st.get('causes', {}), 'wall_s': wall,
     }
@@ -134,6 +144,8 @@ def main(argv=None) -> int:
     ap.add_argument('--seeds', default=None,
                     help="comma-separated channel seeds (default: the scenario's)")
     ap.add_argument('--json', default=None)
+    ap.add_argument('--figures', default=None, type=Path,
+                    help='a directory: separation_<case>.png per case')
     a = ap.parse_args(argv)
     out = {}
     cases = a.cases.split(',')
@@ -150,13 +162,19 @@ def main(argv=None) -> int:
         name, announced, safety = CASES[case]
         channel = 'harsh' if case.endswith('harsh') else None
         dur = 60.0 if name == 'consensus_star30' else a.duration
-        r = measure(variant(name, announced, safety, dur, channel, seed))
         case = case if seed is None else f'{case}@{seed}'
+        fig = None
+        if a.figures is not None:
+            a.figures.mkdir(parents=True, exist_ok=True)
+            fig = a.figures / f'separation_{case.replace("@", "_seed")}.png'
+        r = measure(variant(name, announced, safety, dur, channel, seed), figure=fig)
         out[case] = r
-        print(f'{case:32s} worst pair from 60 s {r["worst_pair_from_60_m"]:.4f} m, RMS '
+        print(f'{case:32s} worst pair from 60 s {r["worst_pair_from_60_m"]:.4f} m '
+              f'({r["worst_pair"]} at {r["worst_pair_t_s"]:.1f} s), RMS '
               f'{r["rms_pair_from_60_m"]:.5f} m, {r["broadcasts_per_vehicle_s"]:.4f} bc/s/veh, '
               f'min dist {r["min_distance_m"]:.3f} m (initial {r["min_initial_distance_m"]:.3f}, '
-              f'margin {r["separation_margin_m"]:+.3f}), safety acted '
+              f'margin {r["separation_margin_m"]:+.3f} pair {r["margin_pair"]} at '
+              f'{r["margin_t_s"]:.1f} s), safety acted '
               f'{r["safety_acted_share"]:.3f}, causes {r["causes"]}, {r["wall_s"]:.0f} s wall',
               flush=True)
     if a.json:
