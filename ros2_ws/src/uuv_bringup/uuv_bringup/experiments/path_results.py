@@ -1,12 +1,14 @@
 """
 Coordinated path following on the batch core: pace segments, graphs with cycles, separation.
 
-``python -m uuv_bringup.experiments.path_results [--duration S] [--cases a,b] [--json F]``
-runs the shipped consensus scenarios with ``content: path`` (issue 24), a leader pace of
-0.8 over [40, 60) s and 1.2 over [80, 100) s (unannounced or announced), the safety filter
-on or off, and prints per case: the worst consecutive-pair (random10: graph-edge) error from
-60 s, broadcasts per vehicle per second, the minimum distance between any two vehicles on
-the true positions and the share of samples the safety filter acted (docs/consensus.md).
+``python -m uuv_bringup.experiments.path_results [--duration S] [--cases a,b] [--seeds
+0,1] [--pace-lead S] [--json F] [--figures DIR]`` runs the shipped consensus scenarios with
+``content: path`` (issue 24), a leader pace of 0.8 over [40, 60) s and 1.2 over [80, 100) s
+(unannounced or announced), the safety filter on or off, and prints per case: the worst
+consecutive-pair (random10: graph-edge) error from 60 s, the slot error against the
+leader's true pace, broadcasts per vehicle per second, the separation on the true positions
+(closest distance, margin over min(1 m, initial)) and the share of samples the safety filter
+acted (docs/consensus.md); ``--figures``: the distances over time.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 from uuv_bringup import paths
 from uuv_bringup.analysis import consensus_metrics as cm
 from uuv_ft_controller.scenario import Scenario
+from uuv_msgs_py.coordination import pace_at
 from uuv_msgs_py.mission import read_mission_file
 
 __all__ = ['variant', 'measure', 'CROSSING', 'main']
@@ -45,11 +48,12 @@ CROSSING = {
 
 def variant(name: str, announced: bool | None = False, safety: bool = True,
             duration: float = 120.0, channel: str | None = None,
-            channel_seed: int | None = None) -> Scenario:
+            channel_seed: int | None = None, pace_lead_s: float | None = None) -> Scenario:
     """
     Return shipped scenario ``name`` (or 'crossing') with content path, pace and safety.
 
-    ``channel``: a preset instead of the scenario's; ``channel_seed``: the channel's draws.
+    ``channel``: a preset instead of the scenario's; ``channel_seed``: the channel's draws;
+    ``pace_lead_s``: coordination.pace_lead_s instead of its default.
     """
     if name == 'crossing':
         data = json.loads(json.dumps(CROSSING))
@@ -72,6 +76,8 @@ def variant(name: str, announced: bool | None = False, safety: bool = True,
     data['path'] = path
     data['duration_s'] = duration
     data['safety'] = {'enabled': safety}
+    if pace_lead_s is not None:
+        data['coordination'] = {'pace_lead_s': float(pace_lead_s)}
     return Scenario.from_mapping(data)
 
 
@@ -95,6 +101,11 @@ def measure(sc: Scenario, t_from: float = 60.0, figure: Path | None = None) -> d
     per_pair = err[late].max(axis=0) if late.any() else np.zeros(len(pairs))
     worst = int(np.argmax(per_pair))
     t_worst = float(res.t[late][np.argmax(err[late][:, worst])]) if late.any() else 0.0
+    # the slots where the leader's true pace puts them: how far the team lags the leader
+    w = np.array([pace_at(sc.speed_profile, t) for t in res.t])
+    W = np.concatenate([[0.0], np.cumsum(w[:-1] * np.diff(res.t))])
+    eta_d = sc.path.evaluate(W)[0]
+    lead_err = cm.slot_error(res.t, res.eta, sc.offsets(), eta_d, comm.formation_frame)
     d0 = np.linalg.norm(sc.eta0()[:, None, :2] - sc.eta0()[None, :, :2], axis=-1)
     sep = cm.separation(res.eta)
     if figure is not None:
@@ -108,6 +119,7 @@ def measure(sc: Scenario, t_from: float = 60.0, figure: Path | None = None) -> d
         'worst_pair_from_60_m': float(per_pair.max()), 'worst_pair': list(pairs[worst]),
         'worst_pair_t_s': t_worst,
         'rms_pair_from_60_m': float(np.sqrt(np.mean(err[late] ** 2))) if late.any() else 0.0,
+        'leader_slot_error_from_60_m': float(lead_err[late].max()) if late.any() else 0.0,
         'broadcasts_per_vehicle_s': float(res.broadcast.sum() / n / sc.mission_duration_s),
         'min_distance_m': sep.min_distance_m,
         'min_initial_distance_m': float(d0[np.triu_indices(n, 1)].min()),
@@ -133,6 +145,9 @@ CASES = {
     'crossing': ('crossing', None, True),
     'crossing_nosafety': ('crossing', None, False),
     'chain10_harsh': ('consensus_chain10', False, True),
+    'random10_harsh': ('consensus_random10', False, True),
+    'chain10_announced_harsh': ('consensus_chain10', True, True),
+    'random10_announced_harsh': ('consensus_random10', True, True),
 }
 
 
@@ -143,6 +158,8 @@ def main(argv=None) -> int:
                     help='comma-separated: ' + ', '.join(CASES))
     ap.add_argument('--seeds', default=None,
                     help="comma-separated channel seeds (default: the scenario's)")
+    ap.add_argument('--pace-lead', type=float, default=None,
+                    help='coordination.pace_lead_s (s) instead of its default')
     ap.add_argument('--json', default=None)
     ap.add_argument('--figures', default=None, type=Path,
                     help='a directory: separation_<case>.png per case')
@@ -160,18 +177,21 @@ def main(argv=None) -> int:
         return 2
     for case, seed in ((c, s) for c in cases for s in seeds):
         name, announced, safety = CASES[case]
-        channel = 'harsh' if case.endswith('harsh') else None
+        channel = 'harsh' if case.endswith('_harsh') else None
         dur = 60.0 if name == 'consensus_star30' else a.duration
         case = case if seed is None else f'{case}@{seed}'
         fig = None
         if a.figures is not None:
             a.figures.mkdir(parents=True, exist_ok=True)
             fig = a.figures / f'separation_{case.replace("@", "_seed")}.png'
-        r = measure(variant(name, announced, safety, dur, channel, seed), figure=fig)
+        r = measure(variant(name, announced, safety, dur, channel, seed, a.pace_lead),
+                    figure=fig)
         out[case] = r
         print(f'{case:32s} worst pair from 60 s {r["worst_pair_from_60_m"]:.4f} m '
               f'({r["worst_pair"]} at {r["worst_pair_t_s"]:.1f} s), RMS '
-              f'{r["rms_pair_from_60_m"]:.5f} m, {r["broadcasts_per_vehicle_s"]:.4f} bc/s/veh, '
+              f'{r["rms_pair_from_60_m"]:.5f} m, slot at the leader pace '
+              f'{r["leader_slot_error_from_60_m"]:.3f} m, '
+              f'{r["broadcasts_per_vehicle_s"]:.4f} bc/s/veh, '
               f'min dist {r["min_distance_m"]:.3f} m (initial {r["min_initial_distance_m"]:.3f}, '
               f'margin {r["separation_margin_m"]:+.3f} pair {r["margin_pair"]} at '
               f'{r["margin_t_s"]:.1f} s), safety acted '
