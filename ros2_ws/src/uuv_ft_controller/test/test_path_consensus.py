@@ -18,11 +18,30 @@ from uuv_msgs_py.schema import MissionError
 
 def test_frame_fits_the_modem_and_round_trips():
     assert struct.calcsize(FRAME_FORMAT) <= CHANNEL_PRESETS['modem'].frame_bytes
-    f = PathFrame(3, 7, 12.34, 17.125, 0.8, 2, 48.0, 1.2, -4.5, 18.25, 3.1)
+    assert struct.calcsize(FRAME_FORMAT) == 32
+    f = PathFrame(3, 7, 12.34, 17.125, 0.8, 2, 48.0, 1.2, -4.5, 18.25, 1, 20.5, 0.8)
     g = PathFrame.unpack(f.pack())
-    assert g.sender == 3 and g.seq == 7 and g.version == 2
+    assert g.sender == 3 and g.seq == 7 and g.version == 2 and g.prev_version == 1
     assert abs(g.gamma - 17.125) < 1e-5 and abs(g.pace - 0.8) < 1e-4
-    assert abs(g.t_apply_s - 48.0) < 1e-3 and abs(g.psi - 3.1) < 1e-4
+    assert abs(g.t_apply_s - 48.0) < 1e-3 and abs(g.x + 4.5) < 1e-6
+    assert abs(g.prev_t_apply_s - 20.5) < 1e-2 and abs(g.prev_pace - 0.8) < 1e-4
+    # an older change beyond the int16 span is not sent
+    far = PathFrame(3, 7, 400.0, 1.0, 1.0, 2, 48.0, 1.2, 0.0, 0.0, 1, 20.5, 0.8).quantised()
+    assert far.prev_version == 0
+
+
+def test_a_change_superseded_before_it_was_heard_rides_along():
+    # the pinned vehicle learns two changes before the follower hears from it: the frame
+    # carries both, and the follower's W is the pinned vehicle's
+    pinned = PaceKnowledge((), (SpeedSegment(2.0, 3.0, 0.8),), lead_s=1.0)
+    for t in np.arange(0.0, 3.5, 0.01):
+        pinned.observe(float(t))
+    assert pinned.version == 2
+    src = _source(2, [(1, 1.0)], 0.0)
+    src.receive(PathFrame(1, 1, 3.5, 3.3, 1.0, *pinned.latest(), 0.0, 0.0,
+                          *pinned.previous()).quantised())
+    assert src.pace.version == 2
+    assert src.pace.integral(10.0) == pytest.approx(pinned.integral(10.0), abs=1e-3)
 
 
 def test_pace_integral_and_causal_lead():
@@ -63,7 +82,7 @@ def _run_ring(delay_s, n=5, t_end=80.0, period_s=2.0):
             s.errors(t, np.zeros((1, 3)))
         if k % int(period_s / dt) == 0:
             for s in srcs:
-                fr = PathFrame(s.vehicle, k, t, s.gamma_t, 1.0, 0, 0.0, 1.0, 0.0, 0.0, 0.0)
+                fr = PathFrame(s.vehicle, k, t, s.gamma_t, 1.0, 0, 0.0, 1.0, 0.0, 0.0)
                 queue.append((t + delay_s, fr))
         for item in [q for q in queue if q[0] <= t]:
             queue.remove(item)
@@ -85,7 +104,7 @@ def test_gamma_consensus_converges_on_a_ring_under_delays(delay_s):
 def test_consensus_error_predicts_neighbours_with_the_pace():
     pace = PaceKnowledge((SpeedSegment(0.0, 100.0, 0.5, True),))
     s = _source(2, [(1, 1.0)], 0.0, pace)
-    s.receive(PathFrame(1, 1, 10.0, 5.0, 0.5, 0, 0.0, 1.0, 0.0, 0.0, 0.0))
+    s.receive(PathFrame(1, 1, 10.0, 5.0, 0.5, 0, 0.0, 1.0, 0.0, 0.0))
     s.gamma = 10.0  # the neighbour at t = 30: 5 + 0.5 * 20 = 15
     assert s.consensus_error(30.0) == pytest.approx(-5.0)
 
@@ -103,7 +122,7 @@ def _trigger_run(listeners, heard_version=None, samples=1000):
         src.errors(t, np.zeros((1, 3)))
         if heard_version is not None:  # the listener's frame, carrying the version it knows
             v = heard_version(before, src.pace.version)
-            src.receive(PathFrame(2, k + 1, t, src.gamma_t, 1.0, v, 0.0, 1.0, 0.0, 0.0, 0.0))
+            src.receive(PathFrame(2, k + 1, t, src.gamma_t, 1.0, v, 0.0, 1.0, 0.0, 0.0))
         if trig.speak(k, src, np.zeros(3)) is not None:
             fired.append(k)
     return trig, fired

@@ -34,11 +34,16 @@ from .safety import SafeReference
 __all__ = ['PaceKnowledge', 'PathFrame', 'CoordinatedPathFollowing', 'PathBroadcastTrigger',
            'FRAME_FORMAT']
 
-FRAME_FORMAT = '<BBIfhBIhffh'
-"""The modem frame (little endian, 29 bytes of the 32): sender, seq (mod 256), stamp (ms),
-gamma (s, float32), pace (1e-4), change version (mod 256), change t_apply (ms), change pace
-(1e-4), x, y (m, float32), psi (1e-4 rad). Dropped from the old 32-byte frame: the body
-velocity (a receiver needs none: it predicts gamma with the pace) and the float64 stamp."""
+FRAME_FORMAT = '<BBIfhBIhffBhh'
+"""The modem frame (little endian, all 32 bytes): sender, seq (mod 256), stamp (ms), gamma
+(s, float32), pace (1e-4), the latest pace change: version (mod 256), t_apply (ms), pace
+(1e-4); x, y (m, float32); the change before it: version (0: none), t_apply (10 ms after
+the stamp, int16: within 327 s of it, else not sent), pace (1e-4). Dropped from the old
+32-byte frame: the body velocity (a receiver predicts gamma with the pace), the float64
+stamp and the heading (nobody reads it: the path gives every slot's heading)."""
+
+PREV_SPAN_S = 327.0
+"""The older change rides along only if its t_apply is within this of the stamp (int16)."""
 
 
 @dataclass(frozen=True)
@@ -55,23 +60,29 @@ class PathFrame:
     change_pace: float
     x: float
     y: float
-    psi: float
+    prev_version: int = 0
+    prev_t_apply_s: float = 0.0
+    prev_pace: float = 1.0
 
     def pack(self) -> bytes:
+        dt = self.prev_t_apply_s - self.stamp_s
+        pv = self.prev_version % 256 if abs(dt) <= PREV_SPAN_S else 0
         return struct.pack(FRAME_FORMAT, self.sender, self.seq % 256, round(self.stamp_s * 1e3),
                            self.gamma, round(self.pace * 1e4), self.version % 256,
                            round(self.t_apply_s * 1e3), round(self.change_pace * 1e4),
-                           self.x, self.y, round(wrap_angle(self.psi) * 1e4))
+                           self.x, self.y, pv, round(dt * 100) if pv else 0,
+                           round(self.prev_pace * 1e4) if pv else 10000)
 
     @classmethod
     def unpack(cls, data: bytes) -> 'PathFrame':
-        s, q, st, g, p, v, ta, cp, x, y, psi = struct.unpack(FRAME_FORMAT, data)
-        return cls(s, q, st / 1e3, g, p / 1e4, v, ta / 1e3, cp / 1e4, x, y, psi / 1e4)
+        s, q, st, g, p, v, ta, cp, x, y, pv, pdt, pp = struct.unpack(FRAME_FORMAT, data)
+        return cls(s, q, st / 1e3, g, p / 1e4, v, ta / 1e3, cp / 1e4, x, y, pv,
+                   st / 1e3 + pdt / 100, pp / 1e4)
 
     @classmethod
     def plan(cls, sender: int) -> 'PathFrame':
         """Return what the shared plan says of ``sender`` before any frame: gamma 0 at t 0."""
-        return cls(int(sender), 0, 0.0, 0.0, 1.0, 0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        return cls(int(sender), 0, 0.0, 0.0, 1.0, 0, 0.0, 1.0, 0.0, 0.0)
 
     def quantised(self) -> 'PathFrame':
         """Return the frame as a receiver decodes it (float32 and fixed-point rounding)."""
@@ -101,6 +112,11 @@ class PaceKnowledge:
 
     def latest(self) -> tuple[int, float, float]:
         v = self.version
+        return (v, *self.changes[v]) if v else (0, 0.0, 1.0)
+
+    def previous(self) -> tuple[int, float, float]:
+        """Return the change before the latest (version, t_apply, factor); version 0: none."""
+        v = max((u for u in self.changes if u < self.version), default=0)
         return (v, *self.changes[v]) if v else (0, 0.0, 1.0)
 
     def observe(self, t: float) -> bool:
@@ -197,6 +213,7 @@ class CoordinatedPathFollowing:
         if old is not None and old.stamp_s >= frame.stamp_s:
             return False
         self.heard[j] = frame
+        self.pace.hear(frame.prev_version, frame.prev_t_apply_s, frame.prev_pace)
         self.pace.hear(frame.version, frame.t_apply_s, frame.change_pace)
         return True
 
@@ -340,7 +357,7 @@ class PathBroadcastTrigger:
         eta = np.asarray(eta, dtype=float).reshape(3)
         frame = PathFrame(self.vehicle, self.seq, t, src.gamma_t, src.pace.pace(t), version,
                           t_apply, factor, float(eta[0]), float(eta[1]),
-                          float(eta[2])).quantised()
+                          *src.pace.previous()).quantised()
         self.last = frame
         self.busy_until_ns = k * self.dt_ns + self.airtime_ns
         self.causes[cause] = self.causes.get(cause, 0) + 1
