@@ -49,3 +49,17 @@ def test_the_crossing_collides_without_the_filter():
     sc = variant('crossing', announced=None, safety=False, duration=5.0)
     sep = separation(simulate(sc).eta)
     assert sep.margin_m < -0.5 and sep.min_distance_m < 0.5
+
+
+@pytest.mark.parametrize('n', [3, 12])
+def test_separation_figure_draws_a_legend_or_a_colour_bar(tmp_path, n):
+    from uuv_bringup.analysis.figures import plot_separation
+    t = np.linspace(0.0, 10.0, 50)
+    eta = np.zeros((t.size, n, 3))
+    eta[:, :, 1] = np.arange(n) * 3.0
+    eta[:, 0, 1] = 2.5 * np.sin(t / 10.0 * np.pi)  # uuv_1 closes on uuv_2 and leaves
+    sep = separation(eta)
+    assert sep.pair == (1, 2) and sep.min_distance_m == pytest.approx(0.5, abs=0.01)
+    assert sep.margin_m == pytest.approx(-0.5, abs=0.01)
+    out = plot_separation(t, sep, tmp_path / 'sep.png', safety_distance_m=2.0)
+    assert out.stat().st_size > 10_000
