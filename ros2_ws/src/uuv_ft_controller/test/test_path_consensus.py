@@ -18,11 +18,30 @@ from uuv_msgs_py.schema import MissionError
 
 def test_frame_fits_the_modem_and_round_trips():
     assert struct.calcsize(FRAME_FORMAT) <= CHANNEL_PRESETS['modem'].frame_bytes
-    f = PathFrame(3, 7, 12.34, 17.125, 0.8, 2, 48.0, 1.2, -4.5, 18.25, 3.1)
+    assert struct.calcsize(FRAME_FORMAT) == 32
+    f = PathFrame(3, 7, 12.34, 17.125, 0.8, 2, 48.0, 1.2, -4.5, 18.25, 1, 20.5, 0.8)
     g = PathFrame.unpack(f.pack())
-    assert g.sender == 3 and g.seq == 7 and g.version == 2
+    assert g.sender == 3 and g.seq == 7 and g.version == 2 and g.prev_version == 1
     assert abs(g.gamma - 17.125) < 1e-5 and abs(g.pace - 0.8) < 1e-4
-    assert abs(g.t_apply_s - 48.0) < 1e-3 and abs(g.psi - 3.1) < 1e-4
+    assert abs(g.t_apply_s - 48.0) < 1e-3 and abs(g.x + 4.5) < 1e-6
+    assert abs(g.prev_t_apply_s - 20.5) < 1e-2 and abs(g.prev_pace - 0.8) < 1e-4
+    # an older change beyond the int16 span is not sent
+    far = PathFrame(3, 7, 400.0, 1.0, 1.0, 2, 48.0, 1.2, 0.0, 0.0, 1, 20.5, 0.8).quantised()
+    assert far.prev_version == 0
+
+
+def test_a_change_superseded_before_it_was_heard_rides_along():
+    # the pinned vehicle learns two changes before the follower hears from it: the frame
+    # carries both, and the follower's W is the pinned vehicle's
+    pinned = PaceKnowledge((), (SpeedSegment(2.0, 3.0, 0.8),), lead_s=1.0)
+    for t in np.arange(0.0, 3.5, 0.01):
+        pinned.observe(float(t))
+    assert pinned.version == 2
+    src = _source(2, [(1, 1.0)], 0.0)
+    src.receive(PathFrame(1, 1, 3.5, 3.3, 1.0, *pinned.latest(), 0.0, 0.0,
+                          *pinned.previous()).quantised())
+    assert src.pace.version == 2
+    assert src.pace.integral(10.0) == pytest.approx(pinned.integral(10.0), abs=1e-3)
 
 
 def test_pace_integral_and_causal_lead():
@@ -53,6 +72,7 @@ def _run_ring(delay_s, n=5, t_end=80.0, period_s=2.0):
                     k=2.0) for i in range(1, n + 1)]
     for s, g0 in zip(srcs, [0.0, 3.0, -2.0, 5.0, 1.0]):
         s.gamma = g0
+        s.heard = {}  # gammas off the plan: the plan's frames (gamma 0 at 0) do not hold
     queue = []
     spread = []
     dt = 0.01
@@ -62,7 +82,7 @@ def _run_ring(delay_s, n=5, t_end=80.0, period_s=2.0):
             s.errors(t, np.zeros((1, 3)))
         if k % int(period_s / dt) == 0:
             for s in srcs:
-                fr = PathFrame(s.vehicle, k, t, s.gamma_t, 1.0, 0, 0.0, 1.0, 0.0, 0.0, 0.0)
+                fr = PathFrame(s.vehicle, k, t, s.gamma_t, 1.0, 0, 0.0, 1.0, 0.0, 0.0)
                 queue.append((t + delay_s, fr))
         for item in [q for q in queue if q[0] <= t]:
             queue.remove(item)
@@ -84,24 +104,45 @@ def test_gamma_consensus_converges_on_a_ring_under_delays(delay_s):
 def test_consensus_error_predicts_neighbours_with_the_pace():
     pace = PaceKnowledge((SpeedSegment(0.0, 100.0, 0.5, True),))
     s = _source(2, [(1, 1.0)], 0.0, pace)
-    s.receive(PathFrame(1, 1, 10.0, 5.0, 0.5, 0, 0.0, 1.0, 0.0, 0.0, 0.0))
+    s.receive(PathFrame(1, 1, 10.0, 5.0, 0.5, 0, 0.0, 1.0, 0.0, 0.0))
     s.gamma = 10.0  # the neighbour at t = 30: 5 + 0.5 * 20 = 15
     assert s.consensus_error(30.0) == pytest.approx(-5.0)
 
 
-def test_trigger_speaks_first_on_news_and_on_silence_only():
+def _trigger_run(listeners, heard_version=None, samples=1000):
     ch = CHANNEL_PRESETS['ideal']
     spec = CoordinationSpec(max_silence_s=5.0)
     pace = PaceKnowledge((), (SpeedSegment(2.0, 3.0, 0.8),), lead_s=1.0)
-    src = _source(1, [], 1.0, pace, k=0.5)
-    trig = PathBroadcastTrigger(spec, ch, 1, 1, 0.01, 1.0)
+    src = _source(1, [(2, 1.0)], 1.0, pace, k=0.5)
+    trig = PathBroadcastTrigger(spec, ch, 1, 2, 0.01, 1.0, listeners)
     fired = []
-    for k in range(1000):
-        src.errors(k * 0.01, np.zeros((1, 3)))
+    for k in range(samples):
+        t = k * 0.01
+        before = src.pace.version
+        src.errors(t, np.zeros((1, 3)))
+        if heard_version is not None:  # the listener's frame, carrying the version it knows
+            v = heard_version(before, src.pace.version)
+            src.receive(PathFrame(2, k + 1, t, src.gamma_t, 1.0, v, 0.0, 1.0, 0.0, 0.0))
         if trig.speak(k, src, np.zeros(3)) is not None:
             fired.append(k)
-    assert trig.causes['first'] == 1 and trig.causes['pace'] == 2
-    assert trig.causes.get('drift', 0) == 0 and fired == [0, 200, 300, 800]
+    return trig, fired
+
+
+def test_trigger_speaks_on_news_repeats_it_and_keeps_alive():
+    # The plan is the first frame: nothing at k = 0. A change at 2 s and at 3 s (the pinned
+    # vehicle learns both), each told and repeated at the next opportunity (ideal channel:
+    # every sample), then silent until max_silence_s (5 s) after the last frame.
+    trig, fired = _trigger_run(None)
+    assert fired == [200, 201, 300, 301, 801]
+    assert trig.causes == {'pace': 2, 'repeat': 2, 'silence': 1}
+    # a listener that carries the change shows it: no repeat
+    trig, fired = _trigger_run((2,), heard_version=lambda before, now: before)
+    assert fired == [200, 300, 800] and 'repeat' not in trig.causes
+    # a listener that learnt it elsewhere as soon as the pinned vehicle did: not even told
+    trig, fired = _trigger_run((2,), heard_version=lambda before, now: now)
+    assert fired == [500] and trig.causes == {'silence': 1}
+    # nobody listens: never speaks
+    assert _trigger_run(())[1] == []
 
 
 def test_hildreth_matches_a_projection():
@@ -118,6 +159,24 @@ def test_filter_keeps_nominal_when_far_and_brakes_when_close():
     u, acted = filter_velocity([0, 0], [1.0, 0.0], [np.array([2.1, 0.0])], spec)
     # -delta u <= gamma h / 4 : 2.1 u_x <= (2.1^2 - 4) / 4
     assert acted and u[0] <= (2.1 ** 2 - 4.0) / 4.0 / 2.1 + 1e-9
+
+
+def test_formation_moving_along_its_line_of_centres_is_not_braked():
+    # Slots 4 m apart (2 D_s), the team moving at 1 m/s towards the vehicle ahead: the
+    # barrier split around the team velocity leaves u alone; split on the absolute
+    # velocity it brakes (4 * 1 > gamma h / 4 = 3), which cost the formation 0.6 m.
+    spec = SafetySpec()
+    v0 = np.array([0.0, 1.0])
+    u, acted = filter_velocity([0, 0], v0, [np.array([0.0, 4.0]), np.array([0.0, -4.0])],
+                               spec, v_team=v0)
+    assert not acted and u == pytest.approx(v0)
+    u, acted = filter_velocity([0, 0], v0, [np.array([0.0, 4.0])], spec)
+    assert acted and u[1] < 0.8
+    # closing on it relative to the team: braked to the barrier's bound
+    u, acted = filter_velocity([0, 0], v0 + [0.0, 1.0], [np.array([0.0, 2.5])],
+                               SafetySpec(starboard_gain=0.0), v_team=v0)
+    bound = (2.5 ** 2 - 4.0) / 4.0 / 2.5 - spec.team_velocity_margin_mps / 2.0
+    assert acted and u[1] - v0[1] == pytest.approx(bound)
 
 
 def _head_on(starboard_gain):

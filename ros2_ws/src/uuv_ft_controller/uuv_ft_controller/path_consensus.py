@@ -34,11 +34,16 @@ from .safety import SafeReference
 __all__ = ['PaceKnowledge', 'PathFrame', 'CoordinatedPathFollowing', 'PathBroadcastTrigger',
            'FRAME_FORMAT']
 
-FRAME_FORMAT = '<BBIfhBIhffh'
-"""The modem frame (little endian, 29 bytes of the 32): sender, seq (mod 256), stamp (ms),
-gamma (s, float32), pace (1e-4), change version (mod 256), change t_apply (ms), change pace
-(1e-4), x, y (m, float32), psi (1e-4 rad). Dropped from the old 32-byte frame: the body
-velocity (a receiver needs none: it predicts gamma with the pace) and the float64 stamp."""
+FRAME_FORMAT = '<BBIfhBIhffBhh'
+"""The modem frame (little endian, all 32 bytes): sender, seq (mod 256), stamp (ms), gamma
+(s, float32), pace (1e-4), the latest pace change: version (mod 256), t_apply (ms), pace
+(1e-4); x, y (m, float32); the change before it: version (0: none), t_apply (10 ms after
+the stamp, int16: within 327 s of it, else not sent), pace (1e-4). Dropped from the old
+32-byte frame: the body velocity (a receiver predicts gamma with the pace), the float64
+stamp and the heading (nobody reads it: the path gives every slot's heading)."""
+
+PREV_SPAN_S = 327.0
+"""The older change rides along only if its t_apply is within this of the stamp (int16)."""
 
 
 @dataclass(frozen=True)
@@ -55,18 +60,29 @@ class PathFrame:
     change_pace: float
     x: float
     y: float
-    psi: float
+    prev_version: int = 0
+    prev_t_apply_s: float = 0.0
+    prev_pace: float = 1.0
 
     def pack(self) -> bytes:
+        dt = self.prev_t_apply_s - self.stamp_s
+        pv = self.prev_version % 256 if abs(dt) <= PREV_SPAN_S else 0
         return struct.pack(FRAME_FORMAT, self.sender, self.seq % 256, round(self.stamp_s * 1e3),
                            self.gamma, round(self.pace * 1e4), self.version % 256,
                            round(self.t_apply_s * 1e3), round(self.change_pace * 1e4),
-                           self.x, self.y, round(wrap_angle(self.psi) * 1e4))
+                           self.x, self.y, pv, round(dt * 100) if pv else 0,
+                           round(self.prev_pace * 1e4) if pv else 10000)
 
     @classmethod
     def unpack(cls, data: bytes) -> 'PathFrame':
-        s, q, st, g, p, v, ta, cp, x, y, psi = struct.unpack(FRAME_FORMAT, data)
-        return cls(s, q, st / 1e3, g, p / 1e4, v, ta / 1e3, cp / 1e4, x, y, psi / 1e4)
+        s, q, st, g, p, v, ta, cp, x, y, pv, pdt, pp = struct.unpack(FRAME_FORMAT, data)
+        return cls(s, q, st / 1e3, g, p / 1e4, v, ta / 1e3, cp / 1e4, x, y, pv,
+                   st / 1e3 + pdt / 100, pp / 1e4)
+
+    @classmethod
+    def plan(cls, sender: int) -> 'PathFrame':
+        """Return what the shared plan says of ``sender`` before any frame: gamma 0 at t 0."""
+        return cls(int(sender), 0, 0.0, 0.0, 1.0, 0, 0.0, 1.0, 0.0, 0.0)
 
     def quantised(self) -> 'PathFrame':
         """Return the frame as a receiver decodes it (float32 and fixed-point rounding)."""
@@ -96,6 +112,11 @@ class PaceKnowledge:
 
     def latest(self) -> tuple[int, float, float]:
         v = self.version
+        return (v, *self.changes[v]) if v else (0, 0.0, 1.0)
+
+    def previous(self) -> tuple[int, float, float]:
+        """Return the change before the latest (version, t_apply, factor); version 0: none."""
+        v = max((u for u in self.changes if u < self.version), default=0)
         return (v, *self.changes[v]) if v else (0, 0.0, 1.0)
 
     def observe(self, t: float) -> bool:
@@ -172,7 +193,8 @@ class CoordinatedPathFollowing:
         self.gamma = 0.0
         self.gamma_t = 0.0
         self.gamma_dot = pace.pace(0.0)
-        self.heard: dict[int, PathFrame] = {}
+        # the plan is everyone's first frame (gamma_j(0) = 0): predicted from t = 0 on
+        self.heard: dict[int, PathFrame] = {j: PathFrame.plan(j) for j in self.weights}
         self.safe = (SafeReference(safety, spec.reference_gain_per_s, dt)
                      if safety is not None and safety.enabled else None)
         self.sensed: list[np.ndarray] = []
@@ -191,11 +213,12 @@ class CoordinatedPathFollowing:
         if old is not None and old.stamp_s >= frame.stamp_s:
             return False
         self.heard[j] = frame
+        self.pace.hear(frame.prev_version, frame.prev_t_apply_s, frame.prev_pace)
         self.pace.hear(frame.version, frame.t_apply_s, frame.change_pace)
         return True
 
     def consensus_error(self, t: float) -> float:
-        """e_i (module docstring), s of path time; 0 with nothing heard and not pinned."""
+        """e_i (module docstring), s of path time; 0 with no neighbour and not pinned."""
         acc, total = 0.0, 0.0
         W = self.pace.integral
         wt = W(t)
@@ -212,6 +235,7 @@ class CoordinatedPathFollowing:
         """Return the slot's pose and world velocity at path parameter gamma, moving gamma_dot."""
         eta_d, deta = self.path.evaluate1(gamma)
         eta_d, deta = np.array(eta_d), np.array(deta)
+        self._tangent = deta  # d eta_d / d gamma (the team velocity at pace 1)
         deta = deta * gamma_dot
         d = self.offset
         if self.frame == 'heading':
@@ -247,7 +271,8 @@ class CoordinatedPathFollowing:
         if self.safe is None:
             ref, nu_d = goal, goal_dot
         else:
-            p_r, u = self.safe.step(eta_i, goal[:2], goal_dot[:2], self.sensed)
+            v_team = self._tangent[:2] * self.pace.pace(t)
+            p_r, u = self.safe.step(eta_i, goal[:2], goal_dot[:2], self.sensed, v_team)
             ref = np.array([p_r[0], p_r[1], goal[2]])
             nu_d = np.array([u[0], u[1], goal_dot[2]])
         self.gamma_t = self.gamma  # gamma at t (what a frame stamped t carries)
@@ -260,13 +285,18 @@ class PathBroadcastTrigger:
     """
     When a vehicle broadcasts its :class:`PathFrame` (at a medium-access opportunity).
 
-    First opportunity; a pace change it has not yet told; the receivers' prediction of its
-    gamma (its last frame advanced with its pace) off by ``drift_m`` along the path; or
-    ``max_silence_s`` without a frame (a sender cannot know a frame was lost).
+    The plan is everyone's first frame (gamma 0 at t 0), so a vehicle speaks only for: a
+    pace change its listeners have not shown they know ('pace'), told again at the next
+    ``news_repeats`` opportunities unless every listener has shown it meanwhile ('repeat': a
+    sender cannot know a frame was lost; a listener it hears shows a change by carrying it);
+    the receivers' prediction of its gamma (its last frame advanced with its pace) off by
+    ``drift_m`` along the path ('drift'); ``max_silence_s`` without a frame ('silence').
+    ``listeners``: the vehicles that hear it (None: unknown, never shown); with none it never
+    speaks.
     """
 
     def __init__(self, spec: CoordinationSpec, channel, vehicle: int, n_vehicles: int,
-                 dt: float, speed_mps: float) -> None:
+                 dt: float, speed_mps: float, listeners=None) -> None:
         self.spec = spec
         self.channel = channel
         self.vehicle = int(vehicle)
@@ -275,37 +305,59 @@ class PathBroadcastTrigger:
         self.dt_ns = int(round(dt * 1e9))
         self.airtime_ns = int(round(channel.airtime_s * 1e9))
         self.speed = float(speed_mps)
+        self.listeners = None if listeners is None else tuple(int(j) for j in listeners)
         self.busy_until_ns = 0
         self.seq = 0
-        self.last: PathFrame | None = None
+        self.last = PathFrame.plan(self.vehicle)
+        self.told = 0  # the latest change version told (or shown by every listener)
+        self.repeats_left = 0
         self.causes: dict[str, int] = {}
+
+    def shown(self, src: CoordinatedPathFollowing, version: int) -> bool:
+        """Return True if every listener's last frame that ``src`` heard carries ``version``."""
+        if self.listeners is None:
+            return False
+        heard = src.heard
+        return all(j in heard and heard[j].version >= version % 256 for j in self.listeners)
+
+    def _cause(self, t: float, src: CoordinatedPathFollowing, version: int) -> str:
+        if version > self.told:
+            if not self.shown(src, version):
+                return 'pace'
+            self.told, self.repeats_left = version, 0
+        if self.repeats_left > 0:
+            if not self.shown(src, version):
+                return 'repeat'
+            self.repeats_left = 0
+        W = src.pace.integral
+        hat = self.last.gamma + W(t) - W(self.last.stamp_s)
+        if self.speed * abs(hat - src.gamma_t) >= self.spec.drift_m:
+            return 'drift'
+        if (self.spec.max_silence_s > 0
+                and t - self.last.stamp_s >= self.spec.max_silence_s - 1e-9):
+            return 'silence'
+        return ''
 
     def speak(self, k: int, src: CoordinatedPathFollowing, eta) -> PathFrame | None:
         """Return the frame to send at sample k, or None."""
+        if self.listeners == ():
+            return None  # nobody hears it (the last vehicle of a directed chain)
         if not self.channel.may_start(self.vehicle, self.n, k, self.dt_ns, self.busy_until_ns):
             return None
         t = k * self.dt
         version, t_apply, factor = src.pace.latest()
-        cause = ''
-        if self.last is None:
-            cause = 'first'
-        elif version != self.last.version:
-            cause = 'pace'
-        else:
-            W = src.pace.integral
-            hat = self.last.gamma + W(t) - W(self.last.stamp_s)
-            if self.speed * abs(hat - src.gamma_t) >= self.spec.drift_m:
-                cause = 'drift'
-            elif (self.spec.max_silence_s > 0
-                  and t - self.last.stamp_s >= self.spec.max_silence_s - 1e-9):
-                cause = 'silence'
+        cause = self._cause(t, src, version)
         if not cause:
             return None
+        if version > self.told:
+            self.told, self.repeats_left = version, self.spec.news_repeats
+        else:
+            self.repeats_left = max(0, self.repeats_left - 1)
         self.seq += 1
         eta = np.asarray(eta, dtype=float).reshape(3)
         frame = PathFrame(self.vehicle, self.seq, t, src.gamma_t, src.pace.pace(t), version,
                           t_apply, factor, float(eta[0]), float(eta[1]),
-                          float(eta[2])).quantised()
+                          *src.pace.previous()).quantised()
         self.last = frame
         self.busy_until_ns = k * self.dt_ns + self.airtime_ns
         self.causes[cause] = self.causes.get(cause, 0) + 1

@@ -48,7 +48,9 @@ class CoordinationSpec:
     a pace change it learns at t from t + pace_lead_s, the time the news takes to cross the
     graph (0: at once); ``drift_m``: broadcast when the neighbours' prediction of one's gamma
     drifts by this much along the path; ``max_silence_s``: broadcast after this long silent;
-    ``reference_gain_per_s``: how fast the safe reference point is pulled to its slot.
+    ``reference_gain_per_s``: how fast the safe reference point is pulled to its slot;
+    ``news_repeats``: a pace change is told again at this many next opportunities unless
+    every listener has shown it (a lost frame cannot be known otherwise).
     """
 
     k_gamma_per_s: float = 0.5
@@ -56,6 +58,7 @@ class CoordinationSpec:
     drift_m: float = 0.1
     max_silence_s: float = 30.0
     reference_gain_per_s: float = 0.5
+    news_repeats: int = 1
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -69,7 +72,9 @@ class SafetySpec:
     ``distance_m`` D_s (h = |p_i - p_j|^2 - D_s^2), ``sensing_range_m``, ``max_speed_mps``
     (cap of the filtered velocity), ``cbf_rate_per_s`` (the class-K gain), ``sensor_rate_hz``,
     ``range_noise_m`` and ``bearing_noise_rad`` (1 sigma) of the range-and-bearing sensor
-    (uuv_plant.range_sensor), ``starboard_gain`` of the head-on rule, ``seed``.
+    (uuv_plant.range_sensor), ``starboard_gain`` of the head-on rule, ``seed``,
+    ``team_velocity_margin_mps``: the most two vehicles' team velocities v_0 may differ (the
+    barrier is split around v_0, safety.py).
     """
 
     enabled: bool = True
@@ -82,6 +87,7 @@ class SafetySpec:
     bearing_noise_rad: float = 0.0175
     starboard_gain: float = 0.5
     seed: int = 0
+    team_velocity_margin_mps: float = 0.1
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -93,6 +99,7 @@ _COORD_RULES = {
     'drift_m': (lambda x: x > 0, '> 0 m'),
     'max_silence_s': (lambda x: x >= 0, '>= 0 s (0: never)'),
     'reference_gain_per_s': (lambda x: 0 < x <= 50, 'in (0, 50] 1/s'),
+    'news_repeats': (lambda x: float(x).is_integer() and 0 <= x <= 10, 'an integer in 0..10'),
 }
 
 _SAFETY_RULES = {
@@ -105,6 +112,7 @@ _SAFETY_RULES = {
     'bearing_noise_rad': (lambda x: 0 <= x <= 1, 'in [0, 1] rad'),
     'starboard_gain': (lambda x: 0 <= x <= 10, 'in [0, 10]'),
     'seed': (lambda x: float(x).is_integer() and 0 <= x <= 2 ** 53, 'an integer in 0..2**53'),
+    'team_velocity_margin_mps': (lambda x: 0 <= x <= 10, 'in [0, 10] m/s'),
 }
 
 
