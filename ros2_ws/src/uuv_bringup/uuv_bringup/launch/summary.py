@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 import sys
 
+from uuv_bringup.analysis import holes
 from uuv_bringup.launch import ends
 from uuv_bringup.launch.children import Child
 from uuv_bringup.launch.runfolder import load_json
+from uuv_bringup.record import metadata
 from uuv_msgs_py import names
 from uuv_node_runtime.status import ExitCode, is_disk_full
 
@@ -106,6 +109,37 @@ def _per_stream(lost: dict) -> str:
     return ', '.join(f'{t} {v["lost"]}' for t, v in lost.items())
 
 
+def _incomplete_bag(bag: Path | None, repdir: Path, rep_plant: dict) -> str:
+    """
+    Return the line of a bag short of what was published ('' if none lost).
+
+    Every recorded stream's messages in the bag against the counts its publishers report at
+    their end (analysis.holes.message_loss); the loss is written to the bag's metadata.yaml
+    (``custom_data.lost_messages``, JSON). The recorder's own count of the holes in the
+    per-sample streams (``lost_samples``) stands where no publisher's report is here.
+    """
+    rep_rec = load_json(repdir / 'recorder.json') or {}
+    if bag is None or not rep_rec:
+        return ''
+    reports = [load_json(p) or {} for p in sorted(repdir.glob('*.json'))
+               if p.name != 'recorder.json']
+    loss = holes.message_loss(bag, holes.published_counts(reports), rep_rec.get('written') or {},
+                              float(rep_plant.get('sim_time_s') or 0.0))
+    if loss:
+        kept = metadata.set_custom_data(bag, 'lost_messages', json.dumps(loss, sort_keys=True))
+        where = (f'listed in {bag}/metadata.yaml custom_data.lost_messages' if kept
+                 else f'not written to {bag}/metadata.yaml')
+        return f'run_fleet: incomplete bag: {holes.loss_line(loss)}; {where}'
+    lost = rep_rec.get('lost') or {}
+    if not lost:
+        return ''
+    total = sum(v['lost'] for v in lost.values())
+    first = min(h[0] for v in lost.values() for h in v['holes'])
+    return (f'run_fleet: incomplete bag: {total} samples missing in {len(lost)} stream(s) '
+            f'from t = {first:.3f} s ({_per_stream(lost)}); '
+            f'listed in {bag}/metadata.yaml custom_data.lost_samples')
+
+
 def _cause(c: Child) -> str:
     """Return a node's own last line, without its name ('' if none)."""
     return _strip_node_name(c.last_error()) if c is not None else ''
@@ -189,13 +223,9 @@ def summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed,
         line, code = ended
         print(line, file=sys.stderr)
         return code
-    lost = (load_json(repdir / 'recorder.json') or {}).get('lost') or {}
-    if lost:  # real time: the recorder fell behind its history (recorder.json, custom_data)
-        total = sum(v['lost'] for v in lost.values())
-        first = min(h[0] for v in lost.values() for h in v['holes'])
-        print(f'run_fleet: incomplete bag: {total} samples missing in {len(lost)} stream(s) '
-              f'from t = {first:.3f} s ({_per_stream(lost)}); '
-              f'listed in {bag}/metadata.yaml custom_data.lost_samples', file=sys.stderr)
+    line = _incomplete_bag(bag, repdir, rep_plant)
+    if line:  # real time: the recorder fell behind its history (docs/faults.md, "Stalls")
+        print(line, file=sys.stderr)
         return ExitCode.BAG_INCOMPLETE
     if bag is not None and not (bag / 'metadata.yaml').is_file():
         print(f'run_fleet: the recorder did not close the bag {bag}', file=sys.stderr)

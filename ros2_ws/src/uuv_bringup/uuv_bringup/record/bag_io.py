@@ -16,6 +16,7 @@ from uuv_bringup.record import (  # noqa: F401 - re-exported: __all__ is the pac
     RawBag,
     read_bag,
     repair_bag,
+    set_custom_data,
 )
 
 __all__ = list(_record.__all__)  # the same names as the package, listed once there

@@ -20,6 +20,7 @@ __all__ = [
     'qos_of_channel',
     'custom_data',
     'mark_suspect',
+    'set_custom_data',
     'jazzy_typestore',
     'dump_yaml',
 ]
@@ -102,6 +103,28 @@ def custom_data(bag: str | Path) -> dict[str, str]:
     return {str(k): str(v) for k, v in data.items()} if isinstance(data, dict) else {}
 
 
+def set_custom_data(bag: str | Path, key: str, value: str) -> bool:
+    """
+    Set ``custom_data[key] = value`` in a closed bag's metadata.yaml (atomically: a new file).
+
+    Returns False if the bag has no metadata.yaml (a killed recorder's) or it cannot be
+    rewritten. The rest of the file is kept as it was (rosbags reads it the same).
+    """
+    path = Path(bag) / 'metadata.yaml'
+    try:
+        doc = yaml.safe_load(path.read_text())
+        info = doc['rosbag2_bagfile_information']
+        data = dict(info.get('custom_data') or {})
+        data[key] = value
+        info['custom_data'] = data
+        tmp = path.with_name('metadata.yaml.tmp')
+        tmp.write_text(dump_yaml(doc))
+        tmp.replace(path)
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError):
+        return False
+    return True
+
+
 def mark_suspect(bag: str | Path, why: str) -> bool:
     """
     Mark a closed bag suspect: ``custom_data.suspect = why`` in its metadata.yaml (atomically).
@@ -110,16 +133,4 @@ def mark_suspect(bag: str | Path, why: str) -> bool:
     False if the bag has no metadata.yaml (a killed recorder's: nothing to mark) or it cannot
     be rewritten.
     """
-    path = Path(bag) / 'metadata.yaml'
-    try:
-        doc = yaml.safe_load(path.read_text())
-        info = doc['rosbag2_bagfile_information']
-        data = dict(info.get('custom_data') or {})
-        data['suspect'] = ' '.join(str(why).split())
-        info['custom_data'] = data
-        tmp = path.with_name('metadata.yaml.tmp')
-        tmp.write_text(dump_yaml(doc))
-        tmp.replace(path)
-    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError):
-        return False
-    return True
+    return set_custom_data(bag, 'suspect', ' '.join(str(why).split()))
