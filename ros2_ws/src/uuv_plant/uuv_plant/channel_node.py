@@ -60,6 +60,7 @@ class ChannelNode(Node):
                 Odometry, names.vehicle_topic(i, names.INBOX), qos.CONTROL))
         self.log_pub = self.create_publisher(DiagnosticArray, names.CHANNEL_LOG, qos.CONTROL)
         self.logged = 0  # receptions published on /channel/log
+        self.log_messages = 0  # messages published on /channel/log (a sample's receptions each)
 
     def _on_broadcast(self, i: int, data: bytes) -> None:
         stamp, _, _ = cdr.odometry_from_cdr(data)
@@ -80,6 +81,7 @@ class ChannelNode(Node):
         if new:
             self.log_pub.publish(messages.channel_log(k * self.dt_ns * 1e-9, new))
             self.logged += len(new)
+            self.log_messages += 1
             # Logged, so dropped: memory does not grow with the run (the counts live in
             # channel.stats()).
             self.channel.outcomes = []
@@ -96,6 +98,9 @@ class ChannelNode(Node):
             'channel': self.comm.channel.to_dict(),
             'airtime_s': self.comm.channel.airtime_s,
             'logged_receptions': self.logged,
+            'published': {names.CHANNEL_LOG: self.log_messages,
+                          **{names.vehicle_topic(i, names.INBOX): self.inbox_sent[i - 1]
+                             for i in range(1, self.n + 1)}},
             'vehicles': {names.vehicle_name(i): {**stats.get(i, {}),
                                                  'inbox_sent': self.inbox_sent[i - 1]}
                          for i in range(1, self.n + 1)},

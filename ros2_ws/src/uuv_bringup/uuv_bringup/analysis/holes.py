@@ -82,19 +82,17 @@ def published_counts(reports: Iterable[Mapping]) -> dict[str, int]:
     """
     Return topic -> messages published, from the nodes' JSON reports written at their end.
 
-    ``published`` of the plant, controllers and reference; the channel's ``inbox_sent`` per
-    vehicle and ``logged_receptions``. A node without a report (killed) counts nothing.
+    ``published`` of the plant, controllers and reference, and of the acoustic channel (under
+    the plant's ``channel``: its inboxes and /channel/log). A node without a report (killed)
+    counts nothing.
     """
     out: dict[str, int] = {}
     for rep in reports:
         for topic, n in (rep.get('published') or {}).items():
             out[topic] = out.get(topic, 0) + int(n)
-        if rep.get('node') == '/channel':
-            for vn, v in (rep.get('vehicles') or {}).items():
-                if 'inbox_sent' in v:
-                    out[f'/{vn}/{names.INBOX}'] = int(v['inbox_sent'])
-            if 'logged_receptions' in rep:
-                out[names.CHANNEL_LOG] = int(rep['logged_receptions'])
+        channel = rep.get('channel') if isinstance(rep.get('channel'), dict) else {}
+        for topic, n in (channel.get('published') or {}).items():  # the plant's channel node
+            out[topic] = out.get(topic, 0) + int(n)
     return out
 
 
