@@ -4,20 +4,25 @@ A process that stalls loses nothing and is not misjudged (issue 21).
 Lockstep graphs on loopback; a stall is SIGSTOP / SIGCONT of one node process. The recorder is
 part of the flow control (uuv_plant.recorder_flow): paused, it pauses the mission, and the bag
 is the bag of the run unpaused (its per-topic sequences, compared as test_isolation.py does).
+In real time nothing waits: what a paused recorder lost is counted, stream by stream, against
+what the publishers report (analysis.holes.message_loss), and the run ends with exit 7.
 """
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 import signal
 import subprocess
+import sys
 import time
 
-from conftest import mission_started, REPO, run, run_fleet_cmd, start_fleet, wait_for
+from conftest import LOCKSTEP_RUN, mission_started, REPO, run, run_fleet_cmd, start_fleet
+from conftest import wait_for
 import pytest
 from test_isolation import _sequences  # decoded: equal messages compare equal
-from uuv_bringup.record import read_bag
+from uuv_bringup.record import custom_data, read_bag
 
 MISSION = ('--duration', '8')
 """800 samples a vehicle: long enough (some 3 s of wall at least) for a pause mid-mission."""
@@ -111,3 +116,97 @@ def test_a_recorder_silent_past_its_timeout_ends_the_run_with_exit_3(tmp_path, r
                           '--out', str(fixed)], capture_output=True, text=True, cwd=REPO)
     assert rep.returncode == 0, rep.stderr
     assert read_bag(fixed).data['/uuv_1/odom']
+
+
+def _published(out: Path) -> dict[str, int]:
+    """Return topic -> messages published, read from each publisher's own report."""
+    got: dict[str, int] = {}
+    for path in (out / 'reports').glob('*.json'):
+        if path.name != 'recorder.json':
+            for topic, n in json.loads(path.read_text()).get('published', {}).items():
+                got[topic] = got.get(topic, 0) + n
+    return got
+
+
+def _in_bag(out: Path) -> dict[str, int]:
+    """Return topic -> messages in the bag (every recorded topic), counted by reading it."""
+    raw = read_bag(out)
+    return {t: len(raw.times.get(t, [])) for t in raw.topics}
+
+
+def _progress_s(out: Path) -> float:
+    """Return the plant's last progress line's simulated time (s; -1 before any)."""
+    t = -1.0
+    for log in out.parent.glob(f'.{out.name}.*/logs/plant.log'):
+        for line in log.read_text().splitlines():
+            if '"progress"' in line:
+                t = max(t, json.loads(line)['t_s'])
+    return t
+
+
+def test_a_lockstep_run_counts_nothing_lost(shared_run):
+    proc, out = shared_run(*LOCKSTEP_RUN)
+    assert proc.returncode == 0, proc.stderr
+    assert 'lost_messages' not in custom_data(out) and 'lost_samples' not in custom_data(out)
+    published, in_bag = _published(out), _in_bag(out)
+    assert {t: in_bag[t] for t in published if t in in_bag} == \
+        {t: n for t, n in published.items() if t in in_bag}
+    assert sum(n for t, n in published.items() if t.endswith('/wrench')) > 10
+
+
+def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(tmp_path,
+                                                                               ros_env):
+    """
+    Real time x8, an event every sample; the recorder paused 0.3 s in, till t = 20 s simulated.
+
+    Some 1800 samples and events a stream are published while it is paused: the publishers'
+    history (1000) keeps the last ones for it, the rest is lost; it resumes with 20 s of the
+    mission to go (the history is gone with a publisher that has ended).
+    """
+    sc = tmp_path / 'time.yaml'
+    sc.write_text((REPO / 'scenarios' / 'paper.yaml').read_text().replace(
+        '  trigger: event', '  trigger: time'))
+    out = tmp_path / 'rt'
+    proc = start_fleet(['--scenario', str(sc), '--real-time', '--rate-factor', '8',
+                        '--duration', '40', '--quiet'], ros_env, out)
+    try:
+        wait_for(lambda: mission_started(out), 120, 'the mission start')
+        time.sleep(0.3)
+        pid = node_pid(proc, 'uuv_bringup.record.recorder_node')
+        os.kill(pid, signal.SIGSTOP)
+        try:  # the plant's progress lines come every 10 s simulated
+            wait_for(lambda: _progress_s(out) >= 20.0, 120, 'the plant at t = 20 s')
+        finally:
+            os.kill(pid, signal.SIGCONT)
+        _, stderr = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 7, stderr
+    lost = json.loads(custom_data(out)['lost_messages'])
+    published, in_bag = _published(out), _in_bag(out)
+    assert set(in_bag) - set(published) == {'/parameter_events'}  # rclpy's, no count
+    for topic, n in in_bag.items():  # in the bag + lost == published, every recorded stream
+        if topic in published:
+            assert n + lost.get(topic, {}).get('lost', 0) == published[topic], topic
+            assert topic not in lost or lost[topic]['in_bag'] == n, topic
+    streams = [f'/uuv_{i}/{leaf}' for i in (1, 2, 3) for leaf in ('odom', 'accel')]
+    assert all(lost[t]['lost'] > 0 for t in streams), lost.keys()
+    assert any(t.endswith(('/wrench', '/trigger')) for t in lost), lost.keys()
+    raw = read_bag(out, lambda t: t == '/uuv_1/odom')
+    kept = {round(t / 1e7) for t in raw.times['/uuv_1/odom']}
+    missing = {k for k in range(published['/uuv_1/odom']) if k not in kept}
+    assert missing == {k for a, b in lost['/uuv_1/odom']['holes']
+                       for k in range(round(a * 100), round(b * 100) + 1)}
+    total = sum(v['lost'] for v in lost.values())
+    line = stderr.strip().splitlines()[-1]
+    assert line.startswith(f'run_fleet: incomplete bag: {total} messages missing in '
+                           f'{len(lost)} stream(s)'), line
+    assert f'/uuv_1/odom {lost["/uuv_1/odom"]["lost"]} of {published["/uuv_1/odom"]}' in line
+    assert 'custom_data.lost_messages' in line
+    ana = subprocess.run([sys.executable, str(REPO / 'scripts' / 'analyze_bag.py'), str(out)],
+                         capture_output=True, text=True, cwd=REPO)
+    assert ana.returncode == 0, ana.stderr
+    inside = sum(1 for k in missing if min(kept) < k < max(kept))  # holes between samples kept
+    assert inside > 0 and f'/uuv_1/odom {inside} samples missing' in ana.stdout, ana.stdout
