@@ -16,13 +16,14 @@ import sys
 import time
 
 from conftest import children_of as _children
-from conftest import kill_controller, LOCKSTEP_RUN, REPO, run, run_fleet_cmd
+from conftest import LOCKSTEP_RUN, REPO, run, run_fleet_cmd
 from conftest import mission_started as _mission_started
 from conftest import start_fleet as _start
 from conftest import wait_for as _wait_for
 import pytest
 from rosbags.highlevel import AnyReader
 from uuv_bringup.analysis import bag_analysis
+from uuv_bringup.record import read_bag
 
 HERE = Path(__file__).resolve().parent
 
@@ -56,19 +57,64 @@ def test_signal_stops_every_child_and_leaves_a_readable_bag(sig, tmp_path, ros_e
     assert (out / 'metadata.yaml').is_file() and (out / 'logs' / 'plant.log').is_file()
 
 
-def test_controller_sigkill_is_noticed_and_named(tmp_path, ros_env):
-    out = tmp_path / 'bag'
-    proc = _start(['--duration', '6', '--ack-timeout', '3'], ros_env, out)
+KILLS = {
+    # kind: (what its cmdline holds, exit status, the line's head)
+    'plant': ('uuv_plant.plant_node', 1, 'run_fleet: /plant killed by SIGKILL at t = '),
+    'reference': ('reference_node', 1, 'run_fleet: /reference killed by SIGKILL while the '
+                  'mission ran on to t = '),
+    'recorder': ('recorder_node', 3, 'run_fleet: /recorder killed by SIGKILL at t = '),
+    'controller': ('__ns:=/uuv_2', 3, 'run_fleet: dead controller(s): /uuv_2/controller '
+                   'killed by SIGKILL, declared dead by the plant at t = '),
+}
+
+
+def _node_pid(proc, needle: str) -> int:
+    for k in _children(proc.pid):
+        try:
+            if needle in Path(f'/proc/{k}/cmdline').read_bytes().replace(b'\0', b' ').decode():
+                return k
+        except OSError:
+            continue
+    raise AssertionError(f'no process with {needle!r}')
+
+
+@pytest.mark.parametrize('kind', list(KILLS))
+def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_env):
+    """
+    SIGKILL one node 0.5 s into the mission: one line says which, the signal, when, the bag.
+
+    Said on stderr, the only line of the run's output (--quiet): nothing before it. A 10 s
+    mission: 0.5 s of wall is mid-mission at a real-time factor up to 20.
+    """
+    needle, status, head = KILLS[kind]
+    out = tmp_path / 'run'
+    proc = _start(['--duration', '10', '--ack-timeout', '3', '--quiet'], ros_env, out)
     _wait_for(lambda: _mission_started(out), 120, 'the mission to start')
-    kill_controller(proc, 'uuv_2')
+    time.sleep(0.5)
+    os.kill(_node_pid(proc, needle), signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 3, stderr
-    assert '/uuv_2/controller' in stderr
-    rep = json.loads((out / 'reports' / 'plant.json').read_text())
-    assert rep['dead_controllers'] == ['/uuv_2/controller']
-    a = bag_analysis.analyze_bag(out)
-    assert a.metrics['vehicles']['uuv_1']['samples'] == 601  # the mission ran to its end
-    assert a.metrics['vehicles']['uuv_2']['samples'] == 601
+    assert proc.returncode == status, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(head), stderr
+    line = lines[0]
+    t = float(line[len(head):].split()[0])
+    last_odom = max(read_bag(out, lambda topic: topic.endswith('/odom')).times['/uuv_1/odom'])
+    if kind == 'recorder':  # the bag is partial: the repair command is on the line
+        assert line.endswith(f'bag partial, repairable: python scripts/repair_bag.py {out}; '
+                             'the mission was stopped'), line
+        assert t == round(last_odom * 1e-9, 3)
+        return
+    assert line.endswith('bag complete'), line
+    if kind == 'controller':  # declared at the sample it stopped answering, mid-mission
+        rep = json.loads((out / 'reports' / 'plant.json').read_text())
+        assert rep['dead_controllers'] == ['/uuv_2/controller']
+        assert 0 < t < 10.0 and 'its last message in the bag at t = ' in line, line
+        assert 'the mission ran on to t = 10.000 s' in line, line
+        a = bag_analysis.analyze_bag(out)
+        assert a.metrics['vehicles']['uuv_2']['samples'] == 1001  # the mission ran to its end
+    else:  # the plant: the bag's end is its death; the reference: the mission ran to its end
+        assert t == round(last_odom * 1e-9, 3)
+        assert (t < 10.0) if kind == 'plant' else (t == 10.0), line
 
 
 def test_recorder_sigkill_loses_at_most_a_second_and_repairs(tmp_path, ros_env):

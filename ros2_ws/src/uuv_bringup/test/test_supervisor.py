@@ -85,7 +85,8 @@ def test_a_node_that_dies_before_the_plant_is_named(tmp_path):
     end, said, _ = _run(tmp_path, [_node('uuv_1/controller', 'controller', run_s=0.0, code=1),
                                    _node('plant', 'plant', run_s=1.0)])
     assert end.reason == 'done' and list(end.died) == ['uuv_1/controller']
-    assert said == ['run_fleet: /uuv_1/controller exited early: status 1: fake node ends with 1']
+    # Noted, not said: the run's summary gives each abnormal end one line (launch.summary).
+    assert end.died == {'uuv_1/controller': 'status 1: fake node ends with 1'} and said == []
 
 
 def test_a_full_disk_stops_every_node(tmp_path):

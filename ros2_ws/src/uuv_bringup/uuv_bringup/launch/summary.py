@@ -84,23 +84,26 @@ def _abnormal_end(bag, plant, plant_code, dead, died, children) -> tuple[str, in
                              recorder.killed_after_s) + '; the mission was stopped', \
             ExitCode.DEAD_NODE
     if dead or plant_code == ExitCode.DEAD_CONTROLLER:
-        how = [ends.how_it_ended(by_name[d.lstrip('/')].proc.returncode)
-               for d in dead if d.lstrip('/') in by_name and d.lstrip('/') in died]
-        killed = f' ({", ".join(how)})' if how else ''
+        declared = ends.declared_dead(plant.log_path if plant is not None else None)
+        parts = [ends.controller_line(
+            d, ends.how_it_ended(by_name[d.lstrip('/')].proc.returncode)
+            if d.lstrip('/') in by_name and d.lstrip('/') in died else '', declared.get(d), bag)
+            for d in dead or sorted(declared)]
         t = ends.last_sample_s(bag)
-        return (f'run_fleet: dead controller(s): {", ".join(dead)}{killed}; their vehicles got '
-                f'zero thrust from then on (the mission ran to t = '
-                f'{"?" if t is None else format(t, ".3f")} s); {ends.bag_fate(bag)}',
+        return (f'run_fleet: dead controller(s): {"; ".join(parts)}; zero thrust on their '
+                f'vehicles from then on, the mission ran on to t = '
+                f'{"?" if t is None else format(t, ".3f")} s; {ends.bag_fate(bag)}',
                 ExitCode.DEAD_CONTROLLER)
     if plant_code != ExitCode.OK:
         return ends.end_line('plant', plant_code, bag, _cause(plant)), ExitCode.FAILURE
-    if died:
-        name = next(iter(died))
-        c = by_name.get(name)
-        if c is None:
-            return f'run_fleet: node(s) ended badly: /{name} ({died[name]})', ExitCode.FAILURE
-        return ends.end_line(name, c.proc.returncode, bag, _cause(c), c.killed_after_s), \
-            ExitCode.FAILURE
+    if died:  # one line each (the mission ran on without them)
+        lines = []
+        for name, why in died.items():
+            c = by_name.get(name)
+            lines.append(f'run_fleet: node ended badly: /{name} ({why})' if c is None else
+                         ends.end_line(name, c.proc.returncode, bag, _cause(c),
+                                       c.killed_after_s, ran_on=True))
+        return '\n'.join(lines), ExitCode.FAILURE
     return None
 
 

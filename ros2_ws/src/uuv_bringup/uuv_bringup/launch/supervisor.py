@@ -113,12 +113,15 @@ class Supervisor:
             stop(recorders, timeout)
 
     def _failed(self, children: list[Child], plant: Child, died: dict[str, str]) -> bool:
-        """Say which nodes ended before the plant; return True if a write failed."""
+        """
+        Note which nodes ended before the plant; return True if a write failed.
+
+        Nothing is said here: the run's summary says each abnormal end once, on one line.
+        """
         for c in children:
             if (c is not plant and c.poll() not in (None, ExitCode.FOREIGN_PUBLISHER)
                     and c.name not in died):
                 died[c.name] = c.why()
-                self.say(f'run_fleet: /{c.name} exited early: {died[c.name]}')
         recorder = next((c for c in children if c.role == 'recorder'), None)
         return (recorder is not None and 'bag_failed' in recorder.events) or any(
             c.poll() == ExitCode.DISK_FULL for c in children if c is not plant)
@@ -187,5 +190,4 @@ class Supervisor:
             if (c.poll() is not None and c is not plant and c.name not in died
                     and c.proc.returncode not in (ExitCode.OK, -signal.SIGINT,
                                                   ExitCode.INTERRUPTED)):
-                died[c.name] = c.why()
-                self.say(f'run_fleet: /{c.name} ended with {died[c.name]}')
+                died[c.name] = c.why()  # said by the summary, once
