@@ -154,8 +154,8 @@ def test_a_lockstep_run_counts_nothing_lost(shared_run):
     assert sum(n for t, n in published.items() if t.endswith('/wrench')) > 10
 
 
-def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(tmp_path,
-                                                                               ros_env):
+def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
+        tmp_path, ros_env):
     """
     Real time x8, an event every sample; the recorder paused 0.3 s in, till t = 20 s simulated.
 

@@ -7,7 +7,7 @@ Modules: ``reader``, ``writer``, ``repair``, ``metadata`` (QoS profiles, custom_
 
 from uuv_bringup.record.errors import BagError, BagWriteError, one_line
 from uuv_bringup.record.metadata import (custom_data, mark_suspect, qos_metadata, qos_profile,
-                                           set_custom_data)
+                                         set_custom_data)
 from uuv_bringup.record.reader import MCAP_MAGIC, RawBag, read_bag
 from uuv_bringup.record.repair import repair_bag
 from uuv_bringup.record.writer import BagWriter, CHUNK_SIZE, METADATA_VERSION
