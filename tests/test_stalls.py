@@ -144,6 +144,61 @@ def _progress_s(out: Path) -> float:
     return t
 
 
+def test_the_loss_of_each_stream_is_placed_as_far_as_the_stream_tells(tmp_path):
+    """
+    A bag written by hand, short of its publishers' counts: odom, a trigger, its wrench, an echo.
+
+    odom k = 0..9 without 3, 4 and 9; events 1..5 at k = 1, 3, 5, 7, 9, the trigger without
+    events 2 and 5, the wrench without events 2 and 4; the echo without one of its 5.
+    """
+    from rclpy.serialization import serialize_message
+    from uuv_bringup.analysis import holes
+    from uuv_bringup.record import BagWriter, set_custom_data
+    from uuv_msgs_py import cdr, messages
+
+    dt = 10_000_000
+    bag = tmp_path / 'bag'
+    w = BagWriter(bag)
+    odom = w.add_connection('/uuv_1/odom', 'nav_msgs/msg/Odometry')
+    trig = w.add_connection('/uuv_1/trigger', 'diagnostic_msgs/msg/DiagnosticArray')
+    wren = w.add_connection('/uuv_1/wrench', 'geometry_msgs/msg/WrenchStamped')
+    echo = w.add_connection('/uuv_1/wrench_applied', 'geometry_msgs/msg/WrenchStamped')
+    prefix = cdr.stamped_cdr_prefix('uuv_1/base_link')
+    for k in (0, 1, 2, 5, 6, 7, 8):
+        w.write(odom, k * dt, cdr.odometry_cdr(cdr.odometry_cdr_prefix(1), k * 0.01, [0.0] * 3,
+                                               [0.0] * 3))
+    for n, k in enumerate((1, 3, 5, 7, 9), start=1):
+        if n not in (2, 5):
+            msg = messages.trigger_event(1, k * 0.01, n, 1.0, 1.0, 0.0, 0.0, 'chi>=L')
+            w.write(trig, k * dt, serialize_message(msg))
+        if n not in (2, 4):
+            w.write(wren, k * dt, cdr.wrench_cdr(prefix, k * 0.01, [1.0, 0.0, 0.0]))
+        if n != 3:
+            w.write(echo, k * dt, cdr.wrench_cdr(prefix, k * 0.01, [1.0, 0.0, 0.0]))
+    w.close()
+    published = holes.published_counts([
+        {'published': {'/uuv_1/odom': 10, '/uuv_1/wrench_applied': 5}},
+        {'published': {'/uuv_1/wrench': 5, '/uuv_1/trigger': 5}},
+        {'channel': {'published': {'/uuv_1/inbox': 2}}}])
+    assert published['/uuv_1/inbox'] == 2
+    written = {'/uuv_1/odom': 7, '/uuv_1/trigger': 3, '/uuv_1/wrench': 3,
+               '/uuv_1/wrench_applied': 4}
+    loss = holes.message_loss(bag, published, written, end_s=0.1)
+    assert loss['/uuv_1/odom'] == {'published': 10, 'in_bag': 7, 'lost': 3,
+                                   'holes': [[0.03, 0.04], [0.09, 0.09]]}
+    assert loss['/uuv_1/trigger']['between'] == [[0.01, 0.05], [0.07, 0.1]]
+    assert loss['/uuv_1/wrench']['lost'] == 2
+    assert loss['/uuv_1/wrench']['at'] == [0.07]  # event 4: its trigger kept, its wrench not
+    assert loss['/uuv_1/wrench']['between'] == [[0.01, 0.05], [0.07, 0.1]]  # event 2
+    assert loss['/uuv_1/wrench_applied'] == {'published': 5, 'in_bag': 4, 'lost': 1,
+                                             'between': None}
+    assert holes.loss_line(loss).startswith('8 messages missing in 4 stream(s) from t = 0.010 s')
+    assert holes.message_loss(bag, {'/uuv_1/odom': 7}, written, end_s=0.1) == {}
+    assert set_custom_data(bag, 'lost_messages', json.dumps(loss))
+    assert json.loads(custom_data(bag)['lost_messages']) == loss
+    assert len(read_bag(bag).data['/uuv_1/odom']) == 7  # still a readable, complete bag
+
+
 def test_a_lockstep_run_counts_nothing_lost(shared_run):
     proc, out = shared_run(*LOCKSTEP_RUN)
     assert proc.returncode == 0, proc.stderr
