@@ -212,25 +212,29 @@ def test_a_lockstep_run_counts_nothing_lost(shared_run):
 def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
         tmp_path, ros_env):
     """
-    Real time x8, an event every sample; the recorder paused 0.3 s in, till t = 20 s simulated.
+    Real time x8, an event every sample; the recorder paused 0.3 s in, till t = 30 s simulated.
 
-    Some 1800 samples and events a stream are published while it is paused: the publishers'
-    history (1000) keeps the last ones for it, the rest is lost; it resumes with 20 s of the
-    mission to go (the history is gone with a publisher that has ended).
+    Some 2800 samples a stream are published while it is paused (and as many events as the
+    controllers, behind the wall clock under load, take: over 1000 unless they take less than
+    a third): the publishers' history (1000) keeps the last ones for it, the rest is lost. It
+    resumes with 6 s of the mission to go: what it has not taken of the history when a
+    publisher ends is lost too (counted the same), the rest is a hole inside the stream; one
+    that delivers nothing after the pause leaves a bag that ends early (analyze_bag: partial).
+    ``--ack-timeout 60``: a controller starved of the CPU at x8 is not declared dead.
     """
     sc = tmp_path / 'time.yaml'
     sc.write_text((REPO / 'scenarios' / 'paper.yaml').read_text().replace(
         '  trigger: event', '  trigger: time'))
     out = tmp_path / 'rt'
     proc = start_fleet(['--scenario', str(sc), '--real-time', '--rate-factor', '8',
-                        '--duration', '40', '--quiet'], ros_env, out)
+                        '--duration', '36', '--ack-timeout', '60', '--quiet'], ros_env, out)
     try:
         wait_for(lambda: mission_started(out), 120, 'the mission start')
         time.sleep(0.3)
         pid = node_pid(proc, 'uuv_bringup.record.recorder_node')
         os.kill(pid, signal.SIGSTOP)
         try:  # the plant's progress lines come every 10 s simulated
-            wait_for(lambda: _progress_s(out) >= 20.0, 120, 'the plant at t = 20 s')
+            wait_for(lambda: _progress_s(out) >= 30.0, 120, 'the plant at t = 30 s')
         finally:
             os.kill(pid, signal.SIGCONT)
         _, stderr = proc.communicate(timeout=300)
@@ -264,4 +268,7 @@ def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
                          capture_output=True, text=True, cwd=REPO)
     assert ana.returncode == 0, ana.stderr
     inside = sum(1 for k in missing if min(kept) < k < max(kept))  # holes between samples kept
-    assert inside > 0 and f'/uuv_1/odom {inside} samples missing' in ana.stdout, ana.stdout
+    if inside:
+        assert f'/uuv_1/odom {inside} samples missing' in ana.stdout, ana.stdout
+    else:  # nothing came after the pause (seen under load: docs/faults.md, "Stalls")
+        assert f'uuv_1 has {len(kept)} of the {published["/uuv_1/odom"]} samples' in ana.stdout
