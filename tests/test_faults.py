@@ -98,7 +98,8 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
     assert len(lines) == 1 and lines[0].startswith(head), stderr
     line = lines[0]
     t = float(line[len(head):].split()[0])
-    last_odom = max(read_bag(out, lambda topic: topic.endswith('/odom')).times['/uuv_1/odom'])
+    odom = read_bag(out, lambda topic: topic.endswith('/odom')).times.values()
+    last_odom = max(max(ts) for ts in odom if ts)  # of any vehicle, as the line's
     if kind == 'recorder':  # the bag is partial: the repair command is on the line
         assert line.endswith(f'bag partial, repairable: python scripts/repair_bag.py {out}; '
                              'the mission was stopped'), line
