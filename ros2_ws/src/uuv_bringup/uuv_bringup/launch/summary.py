@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 import sys
 
+from uuv_bringup.analysis import holes
 from uuv_bringup.launch import ends
 from uuv_bringup.launch.children import Child
 from uuv_bringup.launch.runfolder import load_json
+from uuv_bringup.record import metadata
 from uuv_msgs_py import names
 from uuv_node_runtime.status import ExitCode, is_disk_full
 
@@ -81,29 +84,63 @@ def _abnormal_end(bag, plant, plant_code, dead, died, children) -> tuple[str, in
                              recorder.killed_after_s) + '; the mission was stopped', \
             ExitCode.DEAD_NODE
     if dead or plant_code == ExitCode.DEAD_CONTROLLER:
-        how = [ends.how_it_ended(by_name[d.lstrip('/')].proc.returncode)
-               for d in dead if d.lstrip('/') in by_name and d.lstrip('/') in died]
-        killed = f' ({", ".join(how)})' if how else ''
+        declared = ends.declared_dead(plant.log_path if plant is not None else None)
+        parts = [ends.controller_line(
+            d, ends.how_it_ended(by_name[d.lstrip('/')].proc.returncode)
+            if d.lstrip('/') in by_name and d.lstrip('/') in died else '', declared.get(d), bag)
+            for d in dead or sorted(declared)]
         t = ends.last_sample_s(bag)
-        return (f'run_fleet: dead controller(s): {", ".join(dead)}{killed}; their vehicles got '
-                f'zero thrust from then on (the mission ran to t = '
-                f'{"?" if t is None else format(t, ".3f")} s); {ends.bag_fate(bag)}',
+        return (f'run_fleet: dead controller(s): {"; ".join(parts)}; zero thrust on their '
+                f'vehicles from then on, the mission ran on to t = '
+                f'{"?" if t is None else format(t, ".3f")} s; {ends.bag_fate(bag)}',
                 ExitCode.DEAD_CONTROLLER)
     if plant_code != ExitCode.OK:
         return ends.end_line('plant', plant_code, bag, _cause(plant)), ExitCode.FAILURE
-    if died:
-        name = next(iter(died))
-        c = by_name.get(name)
-        if c is None:
-            return f'run_fleet: node(s) ended badly: /{name} ({died[name]})', ExitCode.FAILURE
-        return ends.end_line(name, c.proc.returncode, bag, _cause(c), c.killed_after_s), \
-            ExitCode.FAILURE
+    if died:  # one line each (the mission ran on without them)
+        lines = []
+        for name, why in died.items():
+            c = by_name.get(name)
+            lines.append(f'run_fleet: node ended badly: /{name} ({why})' if c is None else
+                         ends.end_line(name, c.proc.returncode, bag, _cause(c),
+                                       c.killed_after_s, ran_on=True))
+        return '\n'.join(lines), ExitCode.FAILURE
     return None
 
 
 def _per_stream(lost: dict) -> str:
     """Return ``/uuv_1/odom 128, /uuv_1/accel 128``."""
     return ', '.join(f'{t} {v["lost"]}' for t, v in lost.items())
+
+
+def _incomplete_bag(bag: Path | None, repdir: Path, rep_plant: dict) -> str:
+    """
+    Return the line of a bag short of what was published ('' if none lost).
+
+    Every recorded stream's messages in the bag against the counts its publishers report at
+    their end (analysis.holes.message_loss); the loss is written to the bag's metadata.yaml
+    (``custom_data.lost_messages``, JSON). The recorder's own count of the holes in the
+    per-sample streams (``lost_samples``) stands where no publisher's report is here.
+    """
+    rep_rec = load_json(repdir / 'recorder.json') or {}
+    if bag is None or not rep_rec:
+        return ''
+    reports = [load_json(p) or {} for p in sorted(repdir.glob('*.json'))
+               if p.name != 'recorder.json']
+    loss = holes.message_loss(bag, holes.published_counts(reports), rep_rec.get('written') or {},
+                              float(rep_plant.get('sim_time_s') or 0.0))
+    if loss:
+        kept = metadata.set_custom_data(bag, 'lost_messages', json.dumps(loss, sort_keys=True))
+        where = (f'listed in {bag}/metadata.yaml custom_data.lost_messages' if kept
+                 else f'not written to {bag}/metadata.yaml')
+        return f'run_fleet: incomplete bag: {holes.loss_line(loss)}; {where}'
+    lost = rep_rec.get('lost') or {}
+    if not lost:
+        return ''
+    total = sum(v['lost'] for v in lost.values())
+    first = min(h[0] for v in lost.values() for h in v['holes'])
+    return (f'run_fleet: incomplete bag: {total} samples missing in {len(lost)} stream(s) '
+            f'from t = {first:.3f} s ({_per_stream(lost)}); '
+            f'listed in {bag}/metadata.yaml custom_data.lost_samples')
 
 
 def _cause(c: Child) -> str:
@@ -189,13 +226,9 @@ def summarise(sc, out, bag, repdir, plant, plant_code, died, quiet, failed,
         line, code = ended
         print(line, file=sys.stderr)
         return code
-    lost = (load_json(repdir / 'recorder.json') or {}).get('lost') or {}
-    if lost:  # real time: the recorder fell behind its history (recorder.json, custom_data)
-        total = sum(v['lost'] for v in lost.values())
-        first = min(h[0] for v in lost.values() for h in v['holes'])
-        print(f'run_fleet: incomplete bag: {total} samples missing in {len(lost)} stream(s) '
-              f'from t = {first:.3f} s ({_per_stream(lost)}); '
-              f'listed in {bag}/metadata.yaml custom_data.lost_samples', file=sys.stderr)
+    line = _incomplete_bag(bag, repdir, rep_plant)
+    if line:  # real time: the recorder fell behind its history (docs/faults.md, "Stalls")
+        print(line, file=sys.stderr)
         return ExitCode.BAG_INCOMPLETE
     if bag is not None and not (bag / 'metadata.yaml').is_file():
         print(f'run_fleet: the recorder did not close the bag {bag}', file=sys.stderr)
