@@ -153,9 +153,14 @@ def ignore_further_signals() -> None:
 
 
 def stopped_by_shutdown(err: BaseException) -> bool:
-    """Return True if ``err`` is rclpy saying the context was shut down under it (a signal)."""
+    """
+    Return True if ``err`` is rclpy saying the context was shut down under it (a signal).
+
+    Once a signal has shut the context down, a wait in ``spin_once`` may also fail in
+    rclpy's C++ binding with a bare RuntimeError ("Unable to convert call argument '0'").
+    """
     return not rclpy.ok() and (
-        isinstance(err, (KeyboardInterrupt,))
+        isinstance(err, (KeyboardInterrupt, RuntimeError))
         or 'context' in str(err).lower()
         or type(err).__name__ in ('RCLError', 'ExternalShutdownException')
     )
