@@ -196,6 +196,8 @@ def test_the_loss_of_each_stream_is_placed_as_far_as_the_stream_tells(tmp_path):
     assert holes.message_loss(bag, {'/uuv_1/odom': 7}, written, end_s=0.1) == {}
     assert set_custom_data(bag, 'lost_messages', json.dumps(loss))
     assert json.loads(custom_data(bag)['lost_messages']) == loss
+    from uuv_bringup.tools.analyze_bag import _counted_loss
+    assert _counted_loss(str(bag)) == holes.loss_line(loss)  # analyze_bag's line
     assert len(read_bag(bag).data['/uuv_1/odom']) == 7  # still a readable, complete bag
 
 
@@ -267,6 +269,7 @@ def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
     ana = subprocess.run([sys.executable, str(REPO / 'scripts' / 'analyze_bag.py'), str(out)],
                          capture_output=True, text=True, cwd=REPO)
     assert ana.returncode == 0, ana.stderr
+    assert f'the run counted {total} messages missing in {len(lost)} stream(s)' in ana.stdout
     inside = sum(1 for k in missing if min(kept) < k < max(kept))  # holes between samples kept
     if inside:
         assert f'/uuv_1/odom {inside} samples missing' in ana.stdout, ana.stdout

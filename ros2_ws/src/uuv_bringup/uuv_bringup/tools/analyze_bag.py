@@ -11,7 +11,8 @@ docs/analysis.md), ``--plots`` the PNG figures (uuv_bringup.analysis.figures).
 Exit status: 0 success, 2 a problem you can fix (missing or unreadable bag,
 bad option, unwritable output), reported as one line ``analyze_bag: ...`` on
 stderr; 130 interrupted. A bag whose per-sample streams (odom, accel) have holes (gaps in
-their stamps, uuv_bringup.analysis.holes) is said so, one line per bag, before the table.
+their stamps, uuv_bringup.analysis.holes) is said so, one line per bag, before the table; so is
+the loss a real-time run counted against its publishers (``custom_data.lost_messages``).
 """
 
 from __future__ import annotations
@@ -75,6 +76,18 @@ def _holes(bag: str) -> str:
     return holes_line(bag_holes(raw.times))
 
 
+def _counted_loss(bag: str) -> str:
+    """Return the line of the loss the run counted (metadata.yaml ``lost_messages``; '' if none)."""
+    from uuv_bringup.analysis.holes import loss_line
+    from uuv_bringup.record.metadata import custom_data
+
+    try:
+        loss = json.loads(custom_data(bag).get('lost_messages', '{}'))
+    except ValueError:  # not JSON: a bag written by something else
+        return ''
+    return loss_line(loss) if isinstance(loss, dict) else ''
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = _parser().parse_args(argv)
@@ -99,6 +112,10 @@ def main(argv: list[str] | None = None) -> int:
         line = _holes(bag)
         if line:
             print(f'{PROG}: {bag}: {line}; the metrics below are over the samples present')
+        line = _counted_loss(bag)
+        if line:
+            print(f'{PROG}: {bag}: the run counted {line} against its publishers '
+                  '(metadata.yaml custom_data.lost_messages)')
     result = report(analyses, tol)
     t_analysis = time.perf_counter() - t0
     print(report_table(result))
