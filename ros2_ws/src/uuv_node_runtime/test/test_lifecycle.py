@@ -5,7 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-PROBE = '''
+PROBE = """
 import rclpy
 from uuv_node_runtime.lifecycle import stopped_by_shutdown
 bare = RuntimeError("Unable to convert call argument '0'")
@@ -13,7 +13,7 @@ rclpy.init()
 running = stopped_by_shutdown(bare)
 rclpy.shutdown()
 print(running, stopped_by_shutdown(bare), stopped_by_shutdown(ValueError('bad value')))
-'''
+"""
 
 
 def test_a_bare_runtime_error_is_the_signal_only_once_the_context_is_shut_down():

@@ -77,7 +77,7 @@ def _holes(bag: str) -> str:
 
 
 def _counted_loss(bag: str) -> str:
-    """Return the line of the loss the run counted (metadata.yaml ``lost_messages``; '' if none)."""
+    """Return the line of the loss the run counted (custom_data.lost_messages; '' if none)."""
     from uuv_bringup.analysis.holes import loss_line
     from uuv_bringup.record.metadata import custom_data
 
