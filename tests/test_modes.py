@@ -139,6 +139,7 @@ def test_real_time_5_s_runs_paced_and_records(real_time_runs):
         assert 0.95 * 501 <= _report(out, f'{vn}_controller')['samples'] <= 501
 
 
+@pytest.mark.exclusive  # real time: 95 % of the samples acknowledged in time
 def test_measure_response_times_real_time_controllers(tmp_path, ros_env):
     """--measure-response: real-time controllers acknowledge samples; the plant times them."""
     out = tmp_path / 'run'

@@ -211,6 +211,7 @@ def test_a_lockstep_run_counts_nothing_lost(shared_run):
     assert sum(n for t, n in published.items() if t.endswith('/wrench')) > 10
 
 
+@pytest.mark.exclusive  # real time: the controllers keep up enough to overflow events too
 def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
         tmp_path, ros_env):
     """
