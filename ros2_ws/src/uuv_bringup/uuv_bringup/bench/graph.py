@@ -1,17 +1,26 @@
-"""Section 1, ``graph``: the full ROS graph in lockstep, recording on, in both modes."""
+"""
+Section 1, ``graph``: the full ROS graph in lockstep, recording on, in both modes, side by side.
+
+The base commit's code (a git worktree, :mod:`uuv_bringup.bench.base_code`) and the new code
+run interleaved (base, new, base, new, ...), ``reps`` times each; the table gives the median
+real-time factor of each and their ratio, and the wake-ups per sample (:mod:`.wakeups`).
+"""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 import re
+import statistics
 import shutil
 import subprocess
 import threading
 import time
 
+from uuv_bringup.bench import base_code
 from uuv_bringup.bench.common import fleet_cmd, MemorySampler, progress, Section
 from uuv_bringup.bench.pyspy import profile_graph
+from uuv_bringup.bench.wakeups import totals, WakeSampler
 from uuv_bringup.paths import REPO
 
 _RTF = re.compile(r'progress t=([0-9.]+) of ([0-9.]+) s .*real-time factor ([0-9.naninf]+)')
@@ -26,21 +35,26 @@ def final_rtf(lines: list[str]) -> tuple[float, float] | None:
     return None
 
 
-def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: float = 0.0) -> dict:
+def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: float = 0.0,
+              code: base_code.Code | None = None) -> dict:
     """
     One lockstep mission through run_fleet.py (recording on): RTF, peak memory, start-up time.
 
     ``mode``: ``default`` (one process per controller) or ``compose``.
     ``profile_s`` > 0: py-spy the plant and uuv_1's controller that long once the mission runs.
+    ``code``: whose code runs (its environment and folder); None: this process's.
     """
     out = workdir / f'graph_{n}_{mode}'
     cmd = fleet_cmd(n, duration_s, out, ['--compose'] if mode == 'compose' else [])
     t0 = time.monotonic()
     proc = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        cwd=REPO if code is None else code.root, env=None if code is None else code.env,
     )
     sampler = MemorySampler(proc.pid)
     sampler.start()
+    wakes = WakeSampler(proc.pid)
+    wakes.start()
     lines: list[str] = []
     ready_at = None
     profile: dict = {}
@@ -49,6 +63,7 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
         lines.append(line.rstrip())
         if ready_at is None and 'mission started' in line:
             ready_at = time.monotonic() - t0
+            wakes.begin()
             if profile_s > 0:
                 prof_thread = threading.Thread(
                     target=profile_graph,
@@ -56,9 +71,10 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
                     daemon=True,
                 )
                 prof_thread.start()
-    code = proc.wait()
+    status = proc.wait()
     wall = time.monotonic() - t0
     sampler.stop()
+    wakes.stop()
     if prof_thread is not None:
         prof_thread.join(profile_s + 30)
     got = final_rtf(lines)
@@ -80,9 +96,10 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
         'memory_samples': sampler.samples,
         'startup_s': None if ready_at is None else round(ready_at, 2),
         'wall_s': round(wall, 2),
-        'exit_status': code,
+        'exit_status': status,
+        'wakeups_per_sample': wakes.per_sample(got[1] if got else None),
     }
-    if code != 0 or got is None:
+    if status != 0 or got is None:
         said = [ln for ln in lines if ln.startswith('run_fleet:') and 'progress' not in ln][-4:]
         logs = out / 'logs'
         for log in sorted(logs.glob('*.log')) if logs.is_dir() else []:
@@ -98,15 +115,64 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
     return row
 
 
+def _median_row(runs: list[dict]) -> dict:
+    """The run of median RTF (a failed run counts lowest), with every run's RTF beside it."""
+    ok = sorted(runs, key=lambda r: r['real_time_factor'] or -1.0)
+    row = dict(ok[(len(ok) - 1) // 2] if len(ok) % 2 else ok[len(ok) // 2])
+    rtfs = [r['real_time_factor'] for r in runs]
+    row['rtf_runs'] = rtfs
+    row['real_time_factor'] = (statistics.median(rtfs) if all(x is not None for x in rtfs)
+                               else None)
+    for r in runs:
+        if 'error' in r:
+            row['error'] = r['error']
+    return row
+
+
 def run(cfg: dict, work: Path) -> list[dict]:
-    """Run every (vehicles, simulated s) of ``cfg['runs']`` in each mode it asks for."""
+    """
+    Every (vehicles, simulated s) of ``cfg['runs']`` in each mode, base and new interleaved.
+
+    Each row is the new code's (median of ``cfg['reps']`` runs) with the base code's under
+    ``base`` and ``ratio`` = new RTF / base RTF; without a base (``cfg['base']`` None, or it
+    cannot be checked out: ``base_error`` says why) the new code alone.
+    """
+    new = base_code.new_code()
+    bad = base_code.verify(new) if new.commit != 'installed' else None
+    if bad:
+        return [{'vehicles': 0, 'mode': '', 'real_time_factor': None, 'error': bad}]
+    base: base_code.Code | str | None = None
+    if cfg.get('base'):
+        base = base_code.base_code(cfg['base'], work)
+        if isinstance(base, str):
+            progress(base + '; the new code alone')
+    codes = [c for c in (base, new) if isinstance(c, base_code.Code)]
+    reps = int(cfg.get('reps', 1))
     rows = []
-    for n, dur in cfg['runs']:
-        for mode in cfg['modes']:
-            if cfg.get('only') is not None and (n, mode) not in cfg['only']:
-                continue
-            progress(f'graph N={n} {mode} {dur:g} s ...')
-            rows.append(run_graph(n, dur, mode, work))
+    try:
+        for n, dur in cfg['runs']:
+            for mode in cfg['modes']:
+                if cfg.get('only') is not None and (n, mode) not in cfg['only']:
+                    continue
+                got: dict[str, list[dict]] = {c.label: [] for c in codes}
+                for k in range(reps):
+                    for c in codes:
+                        progress(f'graph N={n} {mode} {dur:g} s, {c.label} code ({c.commit}), '
+                                 f'run {k + 1} of {reps} ...')
+                        got[c.label].append(run_graph(n, dur, mode, work, code=c))
+                row = _median_row(got['new'])
+                row['code'] = new.commit
+                if isinstance(base, base_code.Code):
+                    b = _median_row(got['base'])
+                    row['base'] = {'commit': base.commit, **b}
+                    if row['real_time_factor'] and b['real_time_factor']:
+                        row['ratio'] = round(row['real_time_factor'] / b['real_time_factor'], 3)
+                elif isinstance(base, str):
+                    row['base_error'] = base
+                rows.append(row)
+    finally:
+        if isinstance(base, base_code.Code):
+            base_code.remove(base)
     return rows
 
 
@@ -117,33 +183,72 @@ def run_profiled(quick: bool, work: Path) -> dict:
     return run_graph(3, dur, 'default', work, profile_s=dur / 3)
 
 
+def _wake_line(w: dict) -> str:
+    """Wake-ups per sample per node kind, and their total."""
+    if not w:
+        return 'no reading'
+    t = totals(w)
+    parts = [f'{k} {v["wakeups"]:.1f}' + (f' ({v["processes"]} proc)' if v['processes'] > 1
+                                          else '')
+             for k, v in sorted(w.items(), key=lambda kv: -kv[1]['wakeups'])]
+    return (f'{t["wakeups"]:.1f} wake-ups, {t["cpu_us"]:.0f} us CPU per sample: '
+            + ', '.join(parts))
+
+
 def show(rows: list[dict]) -> None:
-    """Print section 1."""
-    print('\n1. ROS graph, lockstep, 100 Hz, recording on (run_fleet.py)')
-    print(
-        f'{"N":>3} {"mode":<45} {"executor":<8} {"sim s":>6} {"RTF":>6} '
-        f'{"peak RSS MB":>11} {"peak PSS MB":>11} '
-        f'{"start-up s":>10} {"wall s":>7}'
-    )
+    """Print section 1: base and new side by side, and the wake-ups per sample."""
+    print('\n1. ROS graph, lockstep, 100 Hz, recording on (run_fleet.py), base and new code '
+          'interleaved')
+    first = rows[0] if rows else {}
+    if 'base' in first:
+        print(f'   base = commit {first["base"]["commit"]} (a git worktree), new = '
+              f'{first.get("code")}; RTF = median of {len(first["rtf_runs"])} runs each '
+              '(every run in brackets); ratio = new / base')
+    elif 'base_error' in first:
+        print(f'   {first["base_error"]}; the new code ({first.get("code")}) alone')
+    else:
+        print(f'   the new code ({first.get("code")}) alone (--base none)')
+    print(f'{"N":>3} {"mode":<8} {"sim s":>5} {"base RTF":>9} {"new RTF":>8} {"ratio":>6} '
+          f'{"peak RSS MB":>11} {"peak PSS MB":>11} {"start-up s":>10} {"wall s":>7}  runs')
     for r in rows:
-        rtf = 'fail' if r['real_time_factor'] is None else f'{r["real_time_factor"]:.1f}'
+        if 'error' in r and not r.get('vehicles'):
+            print('    error: ' + r['error'])
+            continue
+        fmt = lambda x: 'fail' if x is None else f'{x:.2f}'  # noqa: E731
+        b = r.get('base', {})
+        ratio = f'{r["ratio"]:.2f}' if 'ratio' in r else '-'
+        runs = ' '.join(fmt(x) for x in r['rtf_runs'])
+        if b:
+            runs = ' '.join(fmt(x) for x in b['rtf_runs']) + ' | ' + runs
         print(
-            f'{r["vehicles"]:>3} {r["mode"]:<45} {r["executor"]:<8} '
-            f'{r["simulated_s"]:>6g} {rtf:>6} '
+            f'{r["vehicles"]:>3} {"compose" if r["compose"] else "default":<8} '
+            f'{r["simulated_s"]:>5g} {fmt(b.get("real_time_factor")) if b else "-":>9} '
+            f'{fmt(r["real_time_factor"]):>8} {ratio:>6} '
             f'{r["peak_rss_mb"]:>11.0f} {r["peak_pss_mb"]:>11.0f} '
-            f'{r["startup_s"] or float("nan"):>10.1f} '
-            f'{r["wall_s"]:>7.1f}'
+            f'{r["startup_s"] or float("nan"):>10.1f} {r["wall_s"]:>7.1f}  [{runs}]'
         )
         if 'error' in r:
             print('    error: ' + r['error'].replace('\n', '\n    '))
+    print('   wake-ups per sample (voluntary context switches of every thread, per node kind; '
+          'median run):')
+    for r in rows:
+        if not r.get('vehicles'):
+            continue
+        tag = f'{r["vehicles"]:>3} {"compose" if r["compose"] else "default":<8}'
+        if 'base' in r:
+            print(f'   {tag} base {_wake_line(r["base"].get("wakeups_per_sample", {}))}')
+        print(f'   {tag} new  {_wake_line(r.get("wakeups_per_sample", {}))}')
+    print('   peak memory, start-up and wall s: the new code\'s median run; executor '
+          f'{first.get("executor", "events")}')
 
 
 SECTION = Section(
     'graph', 'the ROS graph in lockstep: RTF, memory, start-up',
     run, show,
-    # (vehicles, simulated s), each in both modes
-    full={'runs': [(3, 20.0), (10, 10.0), (30, 5.0)], 'modes': ('default', 'compose')},
-    quick={'runs': [(3, 2.0), (10, 2.0)], 'modes': ('default', 'compose'),
-           'only': {(3, 'default'), (10, 'compose')}},
+    # (vehicles, simulated s), each in both modes, base and new interleaved, reps each
+    full={'runs': [(1, 20.0), (3, 20.0), (10, 10.0), (30, 5.0)],
+          'modes': ('default', 'compose'), 'reps': 3, 'base': base_code.DEFAULT_BASE},
+    quick={'runs': [(3, 1.0), (10, 1.0)], 'modes': ('default', 'compose'), 'reps': 1,
+           'only': {(3, 'default'), (10, 'compose')}, 'base': base_code.DEFAULT_BASE},
     failed=lambda rows: any(r['real_time_factor'] is None for r in rows),
 )

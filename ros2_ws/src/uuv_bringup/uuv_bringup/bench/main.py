@@ -14,8 +14,8 @@ import shutil
 import sys
 import tempfile
 
-from uuv_bringup.bench import (batch_core, dds, graph, live_view, mission_length, multi_host,
-                               real_time, soak, steps, trigger)
+from uuv_bringup.bench import (base_code, batch_core, dds, graph, live_view, mission_length,
+                               multi_host, real_time, soak, steps, trigger)
 from uuv_bringup.bench.common import loadavg, machine_info, Section
 from uuv_bringup.bench.report import print_table, targets
 
@@ -57,6 +57,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         metavar='SECTION',
         help=f'run only this section (repeatable): {", ".join(KEYS)}',
     )
+    p.add_argument('--base', default=base_code.DEFAULT_BASE, metavar='REV',
+                   help='graph: the commit whose code runs beside the new code, interleaved '
+                   f'(default {base_code.DEFAULT_BASE}, main when issue 25 began; none: '
+                   'the new code alone)')
     # A section's child processes (batch_core, dds) run this module with these.
     p.add_argument('--batch-worker', nargs=2, metavar=('N', 'S'), help=argparse.SUPPRESS)
     p.add_argument('--pong', action='store_true', help=argparse.SUPPRESS)
@@ -75,7 +79,10 @@ def measure(ns: argparse.Namespace) -> dict:
                 continue
             if ns.quick and section.named_in_quick and section.key not in named:
                 continue  # not in the --quick default
-            res[section.key] = section.run(section.quick if ns.quick else section.full, work)
+            settings = dict(section.quick if ns.quick else section.full)
+            if section.key == 'graph':
+                settings['base'] = None if ns.base.lower() == 'none' else ns.base
+            res[section.key] = section.run(settings, work)
         if ns.profile:
             res['profile'] = graph.run_profiled(ns.quick, work)
     finally:
