@@ -50,6 +50,7 @@ from uuv_node_runtime.lifecycle import (declare_parameters, emit, ExitCode, Node
                                         run_node, spin_until_shutdown, wait_for_readers)
 from uuv_node_runtime.runguard import run_id, StreamGuard
 
+from .ack_batch import batch_if_composed
 from .consensus import BroadcastTrigger, ConsensusTracking
 from .error_source import ReferenceTracking
 from .gain_params import check_change, coerce_numbers, declare_gains
@@ -139,6 +140,7 @@ class ControllerNode(Node):
         self.lockstep = bool(v['lockstep'])
         self.record = bool(v['record'])
         self.ack_samples = self.lockstep or bool(v['acknowledge_samples'])
+        self.ack_batch = None  # composed, lockstep: one acknowledgement per process (ack_batch)
         self.report_path = v['report']
         # Ending on its own (a controller on another host: run_fleet --role controllers).
         self.end_at_s = float(v['end_at_s'])
@@ -508,7 +510,9 @@ class ControllerNode(Node):
                                                cdr.SYNC_APPLIED))
 
     def _ack(self, stamp: int) -> None:
-        if self.ack_samples:
+        if self.ack_batch is not None:
+            self.ack_batch.ack(self.i, stamp, self.last_wrench_t)
+        elif self.ack_samples:
             self.sync_pub.publish(cdr.sync_cdr(self.i, stamp * 1e-9, self.last_wrench_t))
 
     def report(self) -> dict:
@@ -630,6 +634,7 @@ def composed_main(args=None) -> int:
                     ],
                 )
             )
+        batch_if_composed(nodes)
         return nodes
 
     return _run(make, args)

@@ -77,6 +77,9 @@ __all__ = [
     'SYNC_BROADCAST',
     'SYNC_INBOX',
     'SYNC_AIDING',
+    'SYNC_BATCH',
+    'batch_source',
+    'batch_refs',
     'BROADCAST_KEYS',
     'CHANNEL_KEYS',
     'string_from_cdr',
@@ -103,6 +106,10 @@ SYNC_INBOX = 'inbox'
 SYNC_AIDING = 'aiding'
 """``sync`` source: lockstep receipt of DVL pings and USBL fixes (``sensors``); time_ref = how
 many it has taken (s). The plant publishes a sample's IMU only once they are taken."""
+SYNC_BATCH = 'batch:'
+"""``sync`` source prefix: one lockstep acknowledgement of sample header.stamp for every
+vehicle of a composed process, sent on its first vehicle's sync topic; the rest of the source
+names each vehicle and the stamp of its last wrench (:func:`batch_source`)."""
 
 BROADCAST_KEYS = ('seq', 't_s', 'drift_m', 'threshold_m', 'cause')
 """Keys of a broadcast trigger event, in order: sequence number (1-based), sample time (s),
@@ -249,6 +256,24 @@ def sync_cdr(i: int, t_s: float, last_wrench_t_s: float, source: str = SYNC_DONE
         + _STAMP.pack(*stamp_parts(last_wrench_t_s))
         + tail
     )
+
+
+def batch_source(refs: list[tuple[int, float]]) -> str:
+    """``sync`` source of a batch: (vehicle index, last wrench stamp s) each, as ``i=ns``."""
+    parts = []
+    for i, t in refs:
+        sec, ns = stamp_parts(t)
+        parts.append(f'{i}={sec * _NS_PER_S + ns}')
+    return SYNC_BATCH + ','.join(parts)
+
+
+def batch_refs(source: str) -> list[tuple[int, int]]:
+    """(vehicle index, last wrench stamp ns) of each vehicle a batch source names."""
+    out = []
+    for part in source[len(SYNC_BATCH):].split(','):
+        i, _, ns = part.partition('=')
+        out.append((int(i), int(ns)))
+    return out
 
 
 def clock_cdr(t_s: float) -> bytes:

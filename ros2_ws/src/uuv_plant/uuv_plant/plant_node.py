@@ -69,6 +69,7 @@ from uuv_node_runtime.lifecycle import (
 from uuv_node_runtime.runguard import (CHECK_EVERY_S, foreign_participants, GRAPH_WATCH_S, run_id,
                                        StreamGuard, Violation)
 
+from .acks import RESPONSE_RING, take_sync
 from .channel_node import ChannelNode
 from .fleet import FleetPlant
 from .link import WrenchLink
@@ -77,8 +78,6 @@ from .recorder_flow import DEFAULT_TIMEOUT_S, DEFAULT_WINDOW, RecorderFlow
 from .sensor_topics import SensorTopics
 from .timing import LagWindows, LatencyHistogram
 
-RESPONSE_RING = 256
-"""Samples whose publish times are kept to time late acknowledgements (real time)."""
 LAG_WINDOW_S = 10.0
 """Real time: the worst lag is also kept per window of this many simulated seconds."""
 ABSURD_FACTOR = 100.0
@@ -269,35 +268,8 @@ class PlantNode(Node):
             self.links[j].push(stamp, tau)
 
     def _on_sync(self, j: int, data: bytes) -> None:
-        """Return serialized TimeReference (sample acknowledged, last wrench stamp, source)."""
-        self.last_heard[j] = time.monotonic()
-        stamp, ref, source = cdr.sync_from_cdr(data)
-        if source == cdr.SYNC_READY:
-            self.ready[j] = True
-            self.accel_needed[j] = ref > 0  # the controller subscribes its accel topic
-            return
-        if source == cdr.SYNC_ALIVE:
-            return
-        if source == cdr.SYNC_APPLIED:
-            self.applied_ack[j] = max(self.applied_ack[j], stamp)
-            return
-        if source == cdr.SYNC_BROADCAST:
-            self.bcast_claim[j] = max(self.bcast_claim[j], int(round(ref * 1e-9)))
-            return
-        if source == cdr.SYNC_AIDING:
-            if self.sensors is not None:
-                self.sensors.take_receipt(j, int(round(ref * 1e-9)))
-            return
-        if source == cdr.SYNC_INBOX:
-            self.inbox_ack[j] = max(self.inbox_ack[j], int(round(ref * 1e-9)))
-            return
-        if stamp > self.ack_stamp[j]:  # the first acknowledgement of this sample
-            self.acknowledged += 1
-            k = stamp // self.dt_ns
-            if 0 <= self.k - k < RESPONSE_RING:
-                self.response.add(self.last_heard[j] - self._pub_wall[k % RESPONSE_RING][j])
-        self.ack_stamp[j] = max(self.ack_stamp[j], stamp)
-        self.ack_ref[j] = max(self.ack_ref[j], ref)
+        """Take a serialized TimeReference from uuv_<j+1>'s controller (:mod:`.acks`)."""
+        take_sync(self, j, data)
 
     # --- mission ---------------------------------------------------------------------------
     def publish_aiding(self) -> None:

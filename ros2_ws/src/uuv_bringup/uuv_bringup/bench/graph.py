@@ -8,6 +8,8 @@ real-time factor of each and their ratio, and the wake-ups per sample (:mod:`.wa
 
 from __future__ import annotations
 
+import collections
+import json
 import os
 from pathlib import Path
 import re
@@ -33,6 +35,33 @@ def final_rtf(lines: list[str]) -> tuple[float, float] | None:
         if m:
             return float(m.group(1)), float(m.group(3))
     return None
+
+
+def plant_rtf(reports: Path) -> float | None:
+    """The plant report's real-time factor (simulated s / wall s from "ready"), None if none."""
+    try:
+        rtf = json.loads((reports / 'plant.json').read_text()).get('real_time_factor')
+    except (OSError, ValueError):
+        return None
+    return float(rtf) if isinstance(rtf, (int, float)) and rtf > 0 else None
+
+
+def messages_per_sample(reports: Path) -> dict:
+    """Messages published per sample by the plant (per topic kind) and the controllers, summed."""
+    try:
+        plant = json.loads((reports / 'plant.json').read_text())
+        ctrls = [json.loads(f.read_text()) for f in sorted(reports.glob('*controller*.json'))]
+    except (OSError, ValueError):
+        return {}
+    k = max(plant.get('samples') or 0, 1)
+    out: dict = collections.Counter()
+    for topic, count in plant.get('published', {}).items():
+        out['plant ' + topic.rsplit('/', 1)[-1]] += count / k
+    for c in ctrls:
+        for topic, count in c.get('published', {}).items():
+            out['controllers ' + topic.rsplit('/', 1)[-1]] += count / k
+    out['controllers sync (acknowledgements)'] = plant.get('acknowledged_vehicle_samples', 0) / k
+    return {key: round(v, 3) for key, v in sorted(out.items())}
 
 
 def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: float = 0.0,
@@ -78,6 +107,9 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
     if prof_thread is not None:
         prof_thread.join(profile_s + 30)
     got = final_rtf(lines)
+    exact = plant_rtf(out / 'reports')
+    if got is not None and exact is not None:  # the report's, unrounded (progress: 1 decimal)
+        got = (got[0], round(exact, 3))
     row = {
         'vehicles': n,
         'mode': 'lockstep, '
@@ -111,6 +143,7 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
         row['error'] = '\n'.join(said or lines[-5:])
     if profile_s > 0:
         row['profile'] = profile
+    row['messages_per_sample'] = messages_per_sample(out / 'reports')
     shutil.rmtree(out, ignore_errors=True)
     return row
 

@@ -61,11 +61,28 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help='graph: the commit whose code runs beside the new code, interleaved '
                    f'(default {base_code.DEFAULT_BASE}, main when issue 25 began; none: '
                    'the new code alone)')
+    p.add_argument('--vehicles', type=int, nargs='+', metavar='N',
+                   help='graph: only these team sizes of the table (1, 3, 10, 30)')
+    p.add_argument('--mode', choices=('default', 'compose'), action='append',
+                   help='graph: only this mode (repeatable)')
+    p.add_argument('--reps', type=int, metavar='R', help='graph: runs of each code (default 3)')
     # A section's child processes (batch_core, dds) run this module with these.
     p.add_argument('--batch-worker', nargs=2, metavar=('N', 'S'), help=argparse.SUPPRESS)
     p.add_argument('--pong', action='store_true', help=argparse.SUPPRESS)
     p.add_argument('--ping', type=int, metavar='COUNT', help=argparse.SUPPRESS)
     return p.parse_args(argv)
+
+
+def _graph_settings(settings: dict, ns: argparse.Namespace) -> None:
+    """Apply ``--base``, ``--vehicles``, ``--mode`` and ``--reps`` to the graph's settings."""
+    settings['base'] = None if ns.base.lower() == 'none' else ns.base
+    if ns.vehicles:
+        settings['runs'] = [r for r in settings['runs'] if r[0] in ns.vehicles]
+    if ns.mode:
+        settings['modes'] = tuple(m for m in settings['modes'] if m in ns.mode)
+        settings.pop('only', None)
+    if ns.reps:
+        settings['reps'] = max(1, ns.reps)
 
 
 def measure(ns: argparse.Namespace) -> dict:
@@ -81,7 +98,7 @@ def measure(ns: argparse.Namespace) -> dict:
                 continue  # not in the --quick default
             settings = dict(section.quick if ns.quick else section.full)
             if section.key == 'graph':
-                settings['base'] = None if ns.base.lower() == 'none' else ns.base
+                _graph_settings(settings, ns)
             res[section.key] = section.run(settings, work)
         if ns.profile:
             res['profile'] = graph.run_profiled(ns.quick, work)

@@ -79,6 +79,7 @@ class WakeSampler(threading.Thread):
         self.first: dict[int, tuple[float, dict]] = {}  # pid -> (time, per-thread readings)
         self.last: dict[int, tuple[float, dict]] = {}
         self.kind: dict[int, str] = {}
+        self.comm: dict[int, str] = {}  # tid -> thread name
         self._go = threading.Event()
         self._stop_evt = threading.Event()
 
@@ -99,6 +100,12 @@ class WakeSampler(threading.Thread):
                 got = read_process(pid)
                 if got is None:
                     continue
+                for tid in got:
+                    if tid not in self.comm:
+                        try:
+                            self.comm[tid] = Path(f'/proc/{pid}/task/{tid}/comm').read_text().strip()
+                        except OSError:
+                            self.comm[tid] = '?'
                 self.first.setdefault(pid, (now, got))
                 kept = self.last.get(pid, (now, {}))[1]  # a thread that ended keeps its last
                 self.last[pid] = (now, {**kept, **got})
@@ -121,6 +128,7 @@ class WakeSampler(threading.Thread):
             return {}
         samples_per_s = rtf * rate_hz
         out: dict = collections.defaultdict(lambda: dict.fromkeys(('processes', *FIELDS), 0.0))
+        threads: dict = collections.defaultdict(collections.Counter)  # kind -> name -> wake-ups
         for pid, (t1, v1) in self.last.items():
             t0, v0 = self.first[pid]
             if t1 - t0 < EVERY_S:
@@ -131,6 +139,8 @@ class WakeSampler(threading.Thread):
                 then = v0.get(tid, (0, 0, 0, 0))
                 for name, a, b in zip(FIELDS, then, now):
                     row[name] += (b - a) / (t1 - t0) / samples_per_s
+                threads[self.kind.get(pid, 'other')][self.comm.get(tid, '?')] += (
+                    (now[0] - then[0]) / (t1 - t0) / samples_per_s)
         res = {}
         for kind, row in out.items():
             res[kind] = {
@@ -139,6 +149,7 @@ class WakeSampler(threading.Thread):
                 'preempted': round(row['preempted'], 2),
                 'cpu_us': round(row['cpu_ns'] * 1e-3, 1),
                 'wait_us': round(row['wait_ns'] * 1e-3, 1),
+                'threads': {t: round(v, 2) for t, v in threads[kind].most_common(4) if v > 0.05},
             }
         return res
 
