@@ -65,6 +65,13 @@ def read_process(pid: int) -> dict[int, tuple[int, int, int, int]] | None:
     return out
 
 
+def _thread_name(pid: int, tid: int) -> str:
+    try:
+        return Path(f'/proc/{pid}/task/{tid}/comm').read_text().strip()
+    except OSError:
+        return '?'
+
+
 class WakeSampler(threading.Thread):
     """
     Reads :func:`read_process` for every process below ``root`` every ``EVERY_S`` once started.
@@ -102,10 +109,7 @@ class WakeSampler(threading.Thread):
                     continue
                 for tid in got:
                     if tid not in self.comm:
-                        try:
-                            self.comm[tid] = Path(f'/proc/{pid}/task/{tid}/comm').read_text().strip()
-                        except OSError:
-                            self.comm[tid] = '?'
+                        self.comm[tid] = _thread_name(pid, tid)
                 self.first.setdefault(pid, (now, got))
                 kept = self.last.get(pid, (now, {}))[1]  # a thread that ended keeps its last
                 self.last[pid] = (now, {**kept, **got})
