@@ -1,6 +1,7 @@
 """
-One lockstep acknowledgement per composed process (issue 25): the controllers' gathering and
-the plant's taking of it, without ROS. The graph runs of test_modes.py (compose) and the bags'
+One lockstep acknowledgement per composed process (issue 25), without ROS.
+
+The controllers' gathering and the plant's taking of it. The graph runs of test_modes.py (compose) and the bags'
 equality (docs/speed.md) cover the rest.
 """
 

@@ -58,7 +58,7 @@ def _record(code: base_code.Code, ns: argparse.Namespace, out: Path) -> Path:
     cmd = fleet_cmd(ns.vehicles, ns.duration, out, extra)
     proc = subprocess.run(cmd, cwd=code.root, env=code.env, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise SystemExit(f'bag_equal: the {code.label} code\'s run failed (exit '
+        raise SystemExit(f"bag_equal: the {code.label} code's run failed (exit "
                          f'{proc.returncode}): {proc.stdout.strip().splitlines()[-1:]}')
     return next(out.glob('*.mcap'))
 

@@ -13,8 +13,8 @@ import json
 import os
 from pathlib import Path
 import re
-import statistics
 import shutil
+import statistics
 import subprocess
 import threading
 import time
@@ -38,7 +38,7 @@ def final_rtf(lines: list[str]) -> tuple[float, float] | None:
 
 
 def plant_rtf(reports: Path) -> float | None:
-    """The plant report's real-time factor (simulated s / wall s from "ready"), None if none."""
+    """Return the plant report's real-time factor (simulated s / wall s from "ready"), None if none."""
     try:
         rtf = json.loads((reports / 'plant.json').read_text()).get('real_time_factor')
     except (OSError, ValueError):
@@ -90,6 +90,9 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
     prof_thread = None
     for line in proc.stdout:
         lines.append(line.rstrip())
+        done = _RTF.search(line)
+        if done and float(done.group(1)) >= float(done.group(2)):
+            wakes.stop()  # the last sample: the end-of-mission delivery is not counted
         if ready_at is None and 'mission started' in line:
             ready_at = time.monotonic() - t0
             wakes.begin()
@@ -148,14 +151,37 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
     return row
 
 
+def _median_wakeups(runs: list[dict]) -> dict:
+    """Per node kind and figure, the median over the runs that have it (a run is noisy)."""
+    out: dict = {}
+    kinds = {k for r in runs for k in r.get('wakeups_per_sample', {})}
+    for kind in sorted(kinds):
+        have = [r['wakeups_per_sample'][kind] for r in runs
+                if kind in r.get('wakeups_per_sample', {})]
+        row = {key: statistics.median(h[key] for h in have)
+               for key in ('processes', 'wakeups', 'preempted', 'cpu_us', 'wait_us')}
+        row['processes'] = int(row['processes'])
+        near = min(have, key=lambda h: abs(h['wakeups'] - row['wakeups']))
+        row['threads'] = near['threads']
+        out[kind] = row
+    return out
+
+
 def _median_row(runs: list[dict]) -> dict:
-    """The run of median RTF (a failed run counts lowest), with every run's RTF beside it."""
+    """
+    Return the run of median RTF (a failed run counts lowest), with every run's RTF beside it.
+
+    Its wake-ups are the medians over every run (:func:`_median_wakeups`), each run's kept in
+    ``wakeups_runs``.
+    """
     ok = sorted(runs, key=lambda r: r['real_time_factor'] or -1.0)
     row = dict(ok[(len(ok) - 1) // 2] if len(ok) % 2 else ok[len(ok) // 2])
     rtfs = [r['real_time_factor'] for r in runs]
     row['rtf_runs'] = rtfs
     row['real_time_factor'] = (statistics.median(rtfs) if all(x is not None for x in rtfs)
                                else None)
+    row['wakeups_runs'] = [r.get('wakeups_per_sample', {}) for r in runs]
+    row['wakeups_per_sample'] = _median_wakeups(runs)
     for r in runs:
         if 'error' in r:
             row['error'] = r['error']
@@ -216,7 +242,7 @@ def run_profiled(quick: bool, work: Path) -> dict:
     return run_graph(3, dur, 'default', work, profile_s=dur / 3)
 
 
-def _wake_line(w: dict) -> str:
+def _wake_line(w: dict, n: int) -> str:
     """Wake-ups per sample per node kind, and their total."""
     if not w:
         return 'no reading'
@@ -224,8 +250,8 @@ def _wake_line(w: dict) -> str:
     parts = [f'{k} {v["wakeups"]:.1f}' + (f' ({v["processes"]} proc)' if v['processes'] > 1
                                           else '')
              for k, v in sorted(w.items(), key=lambda kv: -kv[1]['wakeups'])]
-    return (f'{t["wakeups"]:.1f} wake-ups, {t["cpu_us"]:.0f} us CPU per sample: '
-            + ', '.join(parts))
+    return (f'{t["wakeups"]:.1f} wake-ups, {t["cpu_us"]:.0f} us CPU ({t["cpu_us"] / n:.0f} per '
+            'vehicle) per sample: ' + ', '.join(parts))
 
 
 def show(rows: list[dict]) -> None:
@@ -262,16 +288,16 @@ def show(rows: list[dict]) -> None:
         )
         if 'error' in r:
             print('    error: ' + r['error'].replace('\n', '\n    '))
-    print('   wake-ups per sample (voluntary context switches of every thread, per node kind; '
-          'median run):')
+    print('   wake-ups per sample (voluntary context switches of every thread, per node kind) and '
+          'CPU, medians over the runs:')
     for r in rows:
         if not r.get('vehicles'):
             continue
         tag = f'{r["vehicles"]:>3} {"compose" if r["compose"] else "default":<8}'
         if 'base' in r:
-            print(f'   {tag} base {_wake_line(r["base"].get("wakeups_per_sample", {}))}')
-        print(f'   {tag} new  {_wake_line(r.get("wakeups_per_sample", {}))}')
-    print('   peak memory, start-up and wall s: the new code\'s median run; executor '
+            print(f'   {tag} base {_wake_line(r["base"].get("wakeups_per_sample", {}), r["vehicles"])}')
+        print(f'   {tag} new  {_wake_line(r.get("wakeups_per_sample", {}), r["vehicles"])}')
+    print("   peak memory, start-up and wall s: the new code's median run; executor "
           f'{first.get("executor", "events")}')
 
 

@@ -30,6 +30,8 @@ KINDS = (
     ('launch.launcher', 'launcher'),
 )
 """Cmdline mark -> node kind (first match)."""
+MIN_WINDOW_S = 0.1
+"""A process read over a shorter window than this (wall s) has no figures."""
 FIELDS = ('wakeups', 'preempted', 'cpu_ns', 'wait_ns')
 
 
@@ -76,8 +78,9 @@ class WakeSampler(threading.Thread):
     """
     Reads :func:`read_process` for every process below ``root`` every ``EVERY_S`` once started.
 
-    ``begin()`` marks the mission's start (readings before it are not used); ``per_sample(rtf)``
-    gives the per-kind figures per sample.
+    ``begin()`` marks the mission's start (no reading before it), ``stop()`` its last sample
+    (a last reading; the end-of-mission delivery is not counted); ``per_sample(rtf)`` gives
+    the per-kind figures per sample.
     """
 
     def __init__(self, root: int) -> None:
@@ -96,29 +99,38 @@ class WakeSampler(threading.Thread):
     def run(self) -> None:
         self._go.wait()
         while not self._stop_evt.is_set():
-            now = time.monotonic()
-            for pid in process_tree(self.root):
-                if pid not in self.kind:
-                    try:
-                        cmd = Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ')
-                    except OSError:
-                        continue
-                    self.kind[pid] = kind_of(cmd.decode(errors='replace'))
-                got = read_process(pid)
-                if got is None:
-                    continue
-                for tid in got:
-                    if tid not in self.comm:
-                        self.comm[tid] = _thread_name(pid, tid)
-                self.first.setdefault(pid, (now, got))
-                kept = self.last.get(pid, (now, {}))[1]  # a thread that ended keeps its last
-                self.last[pid] = (now, {**kept, **got})
+            self._read()
             self._stop_evt.wait(EVERY_S)
 
+    def _read(self) -> None:
+        now = time.monotonic()
+        for pid in process_tree(self.root):
+            if pid not in self.kind:
+                try:
+                    cmd = Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ')
+                except OSError:
+                    continue
+                self.kind[pid] = kind_of(cmd.decode(errors='replace'))
+            got = read_process(pid)
+            if got is None:
+                continue
+            for tid in got:
+                if tid not in self.comm:
+                    self.comm[tid] = _thread_name(pid, tid)
+            self.first.setdefault(pid, (now, got))
+            kept = self.last.get(pid, (now, {}))[1]  # a thread that ended keeps its last
+            self.last[pid] = (now, {**kept, **got})
+
     def stop(self) -> None:
+        """Stop; once begun, take a last reading now (at the mission's last sample)."""
+        if self._stop_evt.is_set():
+            return
+        begun = self._go.is_set()
         self._stop_evt.set()
         self._go.set()
         self.join(3.0)
+        if begun:
+            self._read()
 
     def per_sample(self, rtf: float | None, rate_hz: float = 100.0) -> dict:
         """
@@ -135,7 +147,7 @@ class WakeSampler(threading.Thread):
         threads: dict = collections.defaultdict(collections.Counter)  # kind -> name -> wake-ups
         for pid, (t1, v1) in self.last.items():
             t0, v0 = self.first[pid]
-            if t1 - t0 < EVERY_S:
+            if t1 - t0 < MIN_WINDOW_S:
                 continue
             row = out[self.kind.get(pid, 'other')]
             row['processes'] += 1
