@@ -62,6 +62,15 @@ def test_bench_json_keys_and_positive_numbers(bench_quick):
     assert set(rows) == {(3, False), (10, True)}
     for r in rows.values():
         assert r['exit_status'] == 0
+        assert len(r['rtf_runs']) == 1 and 'wakeups_per_sample' in r
+        # The base commit's code beside the new code, or one line saying why it could not be
+        if 'base' in r:
+            b = r['base']
+            assert b['exit_status'] == 0 and _positive(b['real_time_factor']) and b['commit']
+            assert r['ratio'] == pytest.approx(r['real_time_factor'] / b['real_time_factor'],
+                                               rel=1e-2)
+        else:
+            assert 'cannot be checked out' in r['base_error'], r
         for key in (
             'real_time_factor',
             'peak_rss_mb',
@@ -104,6 +113,30 @@ def test_bench_json_keys_and_positive_numbers(bench_quick):
         'peak_rss_3_vehicles_mb',
     ):
         assert key in res['targets'] and res['targets'][key]['met'] in (True, False)
+
+
+def test_base_code_runs_from_its_own_checkout(tmp_path):
+    """The base code's environment imports the base's packages, or it says why it cannot."""
+    from uuv_bringup.bench import base_code
+
+    new = base_code.new_code()
+    if new.commit == 'installed':
+        pytest.skip('not run from a git checkout')
+    assert base_code.verify(new) is None
+    env = base_code.code_env(tmp_path)  # a folder without the packages: nothing of it on the path
+    assert str(tmp_path) not in env['PYTHONPATH']
+    missing = base_code.base_code('0' * 40, tmp_path)
+    assert isinstance(missing, str) and 'is not in this clone' in missing
+    got = base_code.base_code('HEAD', tmp_path)
+    if isinstance(got, str):
+        pytest.skip(got)
+    try:
+        assert got.root.is_relative_to(tmp_path) and base_code.verify(got) is None
+        wrong = base_code.Code('base', got.commit, got.root, dict(new.env))
+        assert 'imports from elsewhere' in base_code.verify(wrong)  # the check can fail
+    finally:
+        base_code.remove(got)
+    assert not got.root.exists()
 
 
 def test_fixed_time_check_small(tmp_path):

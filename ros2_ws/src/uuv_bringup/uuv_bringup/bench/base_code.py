@@ -42,7 +42,7 @@ def _git(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 def code_env(root: Path) -> dict:
-    """Return the environment whose Python imports the workspace packages of the checkout ``root``."""
+    """Return the environment whose Python imports the workspace packages of checkout ``root``."""
     env = dict(os.environ)
     src = sorted(p.parent for p in (root / 'ros2_ws' / 'src').glob('*/package.xml'))
     old = env.get('PYTHONPATH')
@@ -66,7 +66,7 @@ def verify(code: Code) -> str | None:
 
 
 def new_code() -> Code:
-    """Return the code this bench runs from (its checkout, else the installed packages as they are)."""
+    """Return the code this bench runs from (its checkout, else the installed packages)."""
     if CHECKOUT is None:
         return Code('new', 'installed', Path(sys.prefix), dict(os.environ))
     got = _git('rev-parse', '--short', 'HEAD', cwd=CHECKOUT)

@@ -38,12 +38,29 @@ def final_rtf(lines: list[str]) -> tuple[float, float] | None:
 
 
 def plant_rtf(reports: Path) -> float | None:
-    """Return the plant report's real-time factor (simulated s / wall s from "ready"), None if none."""
+    """Return the plant report's real-time factor (simulated s / wall s from "ready") or None."""
     try:
         rtf = json.loads((reports / 'plant.json').read_text()).get('real_time_factor')
     except (OSError, ValueError):
         return None
     return float(rtf) if isinstance(rtf, (int, float)) and rtf > 0 else None
+
+
+def stalls(reports: Path) -> dict:
+    """
+    Return the plant's longest waits: for an acknowledgement (ms) and for the recorder (s).
+
+    A sample published -> acknowledged in more than a few ms on an idle core is a wait, not
+    work (a lost message is sent again at Fast DDS's heartbeat, 3 s later).
+    """
+    try:
+        plant = json.loads((reports / 'plant.json').read_text())
+    except (OSError, ValueError):
+        return {}
+    resp, flow = plant.get('controller_response_ms') or {}, plant.get('recorder_flow') or {}
+    return {'response_p99_ms': resp.get('p99'), 'response_max_ms': resp.get('max'),
+            'recorder_waits': flow.get('waits'),
+            'recorder_longest_wait_s': flow.get('longest_wait_s')}
 
 
 def messages_per_sample(reports: Path) -> dict:
@@ -147,6 +164,7 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
     if profile_s > 0:
         row['profile'] = profile
     row['messages_per_sample'] = messages_per_sample(out / 'reports')
+    row['stalls'] = stalls(out / 'reports')
     shutil.rmtree(out, ignore_errors=True)
     return row
 
@@ -242,16 +260,22 @@ def run_profiled(quick: bool, work: Path) -> dict:
     return run_graph(3, dur, 'default', work, profile_s=dur / 3)
 
 
-def _wake_line(w: dict, n: int) -> str:
-    """Wake-ups per sample per node kind, and their total."""
+def _wake_line(w: dict, n: int, rtf: float | None, st: dict | None = None) -> str:
+    """Wake-ups per sample per node kind, their total, and the cores the graph kept busy."""
     if not w:
         return 'no reading'
     t = totals(w)
+    busy = f'{t["cpu_us"] * 1e-4 * rtf:.2f}' if rtf else '?'  # CPU per sample / 10 ms x RTF
     parts = [f'{k} {v["wakeups"]:.1f}' + (f' ({v["processes"]} proc)' if v['processes'] > 1
                                           else '')
              for k, v in sorted(w.items(), key=lambda kv: -kv[1]['wakeups'])]
+    waits = ''
+    if st and st.get('response_max_ms') is not None:
+        waits = (f'; ack p99 {st["response_p99_ms"]:g} ms, max {st["response_max_ms"]:g} ms, '
+                 f'recorder waits {st["recorder_waits"]} (longest '
+                 f'{st["recorder_longest_wait_s"]:g} s)')
     return (f'{t["wakeups"]:.1f} wake-ups, {t["cpu_us"]:.0f} us CPU ({t["cpu_us"] / n:.0f} per '
-            'vehicle) per sample: ' + ', '.join(parts))
+            f'vehicle) per sample, {busy} cores busy: ' + ', '.join(parts) + waits)
 
 
 def show(rows: list[dict]) -> None:
@@ -295,10 +319,16 @@ def show(rows: list[dict]) -> None:
             continue
         tag = f'{r["vehicles"]:>3} {"compose" if r["compose"] else "default":<8}'
         if 'base' in r:
-            print(f'   {tag} base {_wake_line(r["base"].get("wakeups_per_sample", {}), r["vehicles"])}')
-        print(f'   {tag} new  {_wake_line(r.get("wakeups_per_sample", {}), r["vehicles"])}')
-    print("   peak memory, start-up and wall s: the new code's median run; executor "
-          f'{first.get("executor", "events")}')
+            b = r['base']
+            line = _wake_line(b.get('wakeups_per_sample', {}), r['vehicles'],
+                              b['real_time_factor'], b.get('stalls'))
+            print(f'   {tag} base {line}')
+        line = _wake_line(r.get('wakeups_per_sample', {}), r['vehicles'], r['real_time_factor'],
+                          r.get('stalls'))
+        print(f'   {tag} new  {line}')
+    print("   peak memory, start-up, wall s and the waits: the new code's median run (the "
+          "base's for its line); cores busy = CPU per sample x samples per wall s; ack = sample "
+          'published -> acknowledged; executor ' + first.get('executor', 'events'))
 
 
 SECTION = Section(
