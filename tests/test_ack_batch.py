@@ -1,8 +1,8 @@
 """
 One lockstep acknowledgement per composed process (issue 25), without ROS.
 
-The controllers' gathering and the plant's taking of it. The graph runs of test_modes.py (compose) and the bags'
-equality (docs/speed.md) cover the rest.
+The controllers' gathering and the plant's taking of it. The graph runs of test_modes.py
+(compose) and the bags' equality (docs/speed.md, bench/bag_equal.py) cover the rest.
 """
 
 from __future__ import annotations

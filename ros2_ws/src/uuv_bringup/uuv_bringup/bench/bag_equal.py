@@ -4,9 +4,10 @@ Are two lockstep bags the same, message for message on every topic? Base code ag
 ``python -m uuv_bringup.bench.bag_equal [--base REV] [--vehicles N] [--duration S]
 [--compose]`` runs the same lockstep mission (recording on) with the base commit's code (a git
 worktree, :mod:`.base_code`) and with the new code, then compares the bags: per topic, the
-sequence of serialized messages (the recorder's receive times are not compared; /mission/config
-differs in its run id only, which is blanked). ``A.mcap B.mcap`` compares two bags. Exit 0 if
-identical, 1 if not (the differing topics are listed), 2 for bad input.
+sequence of decoded messages, every field (the recorder's receive times are not compared;
+/mission/config differs in its run id and commit only, which are blanked). ``A.mcap B.mcap``
+compares two bags. Exit 0 if identical, 1 if not (the differing topics are listed), 2 for
+bad input.
 """
 
 from __future__ import annotations
@@ -22,20 +23,29 @@ import tempfile
 from uuv_bringup.bench import base_code
 from uuv_bringup.bench.common import fleet_cmd
 
-_RUN_ID = re.compile(rb'"id": "[0-9]{8}-[0-9]{6}-[0-9a-f]+"')
+_RUN_ID = re.compile(r'"id": "[0-9]{8}-[0-9]{6}-[0-9a-f]+"')
+_COMMIT = re.compile(r'"git_commit": "[^"]*"')
 
 
-def messages(bag: Path) -> dict[str, list[bytes]]:
-    """Topic -> its messages' serialized bytes, in the bag's order (run ids blanked)."""
+def messages(bag: Path) -> dict[str, list[str]]:
+    """
+    Topic -> its messages, decoded (every field; floats exactly), in the bag's order.
+
+    Decoded, not raw: rclpy leaves the CDR padding bytes of a message object uninitialised,
+    so two equal messages may differ in their bytes. /mission/config's run id and commit are
+    blanked.
+    """
     from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
 
-    out: dict[str, list[bytes]] = collections.defaultdict(list)
+    out: dict[str, list[str]] = collections.defaultdict(list)
     with open(bag, 'rb') as f:
-        for _, channel, msg in make_reader(f).iter_messages(log_time_order=False):
-            data = bytes(msg.data)
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, decoded in reader.iter_decoded_messages(log_time_order=False):
+            text = repr(decoded)
             if channel.topic == '/mission/config':
-                data = _RUN_ID.sub(b'"id": ""', data)
-            out[channel.topic].append(data)
+                text = _COMMIT.sub('"git_commit": ""', _RUN_ID.sub('"id": ""', text))
+            out[channel.topic].append(text)
     return out
 
 
@@ -71,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--vehicles', type=int, default=3)
     p.add_argument('--duration', type=float, default=20.0, help='simulated s')
     p.add_argument('--compose', action='store_true', help='composed controllers')
+    p.add_argument('--keep', type=Path, metavar='DIR', help='record into DIR/base, DIR/new')
     ns = p.parse_args(argv)
     if ns.bags and len(ns.bags) != 2:
         print('bag_equal: give two bags, or none to record them', file=sys.stderr)
@@ -79,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         same, lines = compare(*ns.bags)
     else:
         with tempfile.TemporaryDirectory(prefix='uuv_bag_equal_') as tmp:
-            work = Path(tmp)
+            work = Path(tmp) if ns.keep is None else ns.keep.resolve()
             base = base_code.base_code(ns.base, work)
             if isinstance(base, str):
                 print(f'bag_equal: {base}', file=sys.stderr)

@@ -44,7 +44,7 @@ def _git(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 def code_env(root: Path) -> dict:
     """Return the environment whose Python imports the workspace packages of checkout ``root``."""
     env = dict(os.environ)
-    src = sorted(p.parent for p in (root / 'ros2_ws' / 'src').glob('*/package.xml'))
+    src = sorted(p.parent for p in (root.resolve() / 'ros2_ws' / 'src').glob('*/package.xml'))
     old = env.get('PYTHONPATH')
     env['PYTHONPATH'] = os.pathsep.join([*map(str, src), *([old] if old else [])])
     return env
@@ -87,7 +87,7 @@ def base_code(rev: str, work: Path) -> Code | str:
         why = ' (a shallow clone: git fetch --unshallow)' if shallow == 'true' else ''
         return f'the base code cannot be checked out: commit {rev} is not in this clone{why}'
     sha = got.stdout.strip()
-    where = work / f'base_{sha[:10]}'
+    where = (work / f'base_{sha[:10]}').resolve()
     add = _git('worktree', 'add', '--detach', str(where), sha, cwd=CHECKOUT)
     if add.returncode != 0:
         return f'the base code cannot be checked out: git worktree add: {add.stderr.strip()}'
