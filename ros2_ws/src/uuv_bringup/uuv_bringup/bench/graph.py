@@ -332,7 +332,7 @@ def show(rows: list[dict]) -> None:
 
 
 SECTION = Section(
-    'graph', 'the ROS graph in lockstep: RTF, memory, start-up',
+    'graph', 'the ROS graph in lockstep, base and new code: RTF, wake-ups, memory',
     run, show,
     # (vehicles, simulated s), each in both modes, base and new interleaved, reps each
     full={'runs': [(1, 20.0), (3, 20.0), (10, 10.0), (30, 5.0)],

@@ -44,7 +44,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                                 epilog=_epilog(),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument('--json', type=Path, help='write every figure to this JSON file')
-    p.add_argument('--quick', action='store_true', help='a short run (2 s graphs, small batch)')
+    p.add_argument('--quick', action='store_true', help='a short run (1 s graphs, small batch)')
     p.add_argument(
         '--profile',
         action='store_true',
