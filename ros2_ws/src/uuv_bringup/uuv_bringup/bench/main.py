@@ -14,8 +14,8 @@ import shutil
 import sys
 import tempfile
 
-from uuv_bringup.bench import (batch_core, dds, graph, live_view, mission_length, multi_host,
-                               real_time, soak, steps, trigger)
+from uuv_bringup.bench import (base_code, batch_core, dds, graph, live_view, mission_length,
+                               multi_host, real_time, soak, steps, trigger)
 from uuv_bringup.bench.common import loadavg, machine_info, Section
 from uuv_bringup.bench.report import print_table, targets
 
@@ -44,7 +44,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                                 epilog=_epilog(),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument('--json', type=Path, help='write every figure to this JSON file')
-    p.add_argument('--quick', action='store_true', help='a short run (2 s graphs, small batch)')
+    p.add_argument('--quick', action='store_true', help='a short run (1 s graphs, small batch)')
     p.add_argument(
         '--profile',
         action='store_true',
@@ -57,11 +57,32 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         metavar='SECTION',
         help=f'run only this section (repeatable): {", ".join(KEYS)}',
     )
+    p.add_argument('--base', default=base_code.DEFAULT_BASE, metavar='REV',
+                   help='graph: the commit whose code runs beside the new code, interleaved '
+                   f'(default {base_code.DEFAULT_BASE}, main when issue 25 began; none: '
+                   'the new code alone)')
+    p.add_argument('--vehicles', type=int, nargs='+', metavar='N',
+                   help='graph: only these team sizes of the table (1, 3, 10, 30)')
+    p.add_argument('--mode', choices=('default', 'compose'), action='append',
+                   help='graph: only this mode (repeatable)')
+    p.add_argument('--reps', type=int, metavar='R', help='graph: runs of each code (default 3)')
     # A section's child processes (batch_core, dds) run this module with these.
     p.add_argument('--batch-worker', nargs=2, metavar=('N', 'S'), help=argparse.SUPPRESS)
     p.add_argument('--pong', action='store_true', help=argparse.SUPPRESS)
     p.add_argument('--ping', type=int, metavar='COUNT', help=argparse.SUPPRESS)
     return p.parse_args(argv)
+
+
+def _graph_settings(settings: dict, ns: argparse.Namespace) -> None:
+    """Apply ``--base``, ``--vehicles``, ``--mode`` and ``--reps`` to the graph's settings."""
+    settings['base'] = None if ns.base.lower() == 'none' else ns.base
+    if ns.vehicles:
+        settings['runs'] = [r for r in settings['runs'] if r[0] in ns.vehicles]
+    if ns.mode:
+        settings['modes'] = tuple(m for m in settings['modes'] if m in ns.mode)
+        settings.pop('only', None)
+    if ns.reps:
+        settings['reps'] = max(1, ns.reps)
 
 
 def measure(ns: argparse.Namespace) -> dict:
@@ -75,7 +96,10 @@ def measure(ns: argparse.Namespace) -> dict:
                 continue
             if ns.quick and section.named_in_quick and section.key not in named:
                 continue  # not in the --quick default
-            res[section.key] = section.run(section.quick if ns.quick else section.full, work)
+            settings = dict(section.quick if ns.quick else section.full)
+            if section.key == 'graph':
+                _graph_settings(settings, ns)
+            res[section.key] = section.run(settings, work)
         if ns.profile:
             res['profile'] = graph.run_profiled(ns.quick, work)
     finally:
