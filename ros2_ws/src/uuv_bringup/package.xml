@@ -34,7 +34,7 @@
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <!-- test_depend without a rosdep key (pip, requirements.txt): mcap-ros2-support (an independent ROS 2 decoder of the bags) -->
+  <!-- exec_depend without a rosdep key (pip, requirements.txt): mcap-ros2-support (an independent ROS 2 decoder of the bags; bench/bag_equal.py, the tests) -->
 
   <export>
     <build_type>ament_python</build_type>
