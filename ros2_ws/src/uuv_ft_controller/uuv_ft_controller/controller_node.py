@@ -12,7 +12,9 @@ sample (an odom/accel pair with the same stamp) it steps the controller (the fus
 one-vehicle step of scalar.py where it covers the gains, else :class:`FixedTimeController`
 with N = 1, which a test pins it to) and, only when the trigger fires, publishes
 ``wrench`` and a ``trigger`` event; in a consensus mission its broadcast trigger then
-decides whether it sends its state on ``broadcast`` (with a ``broadcast_trigger`` event).
+decides whether it sends its state on ``broadcast`` (with a ``broadcast_trigger`` event);
+with ``content: path`` its error source, frames and range-and-bearing contacts are
+node_path.py's.
 On ``sync`` it announces that it is ready (both modes), acknowledges each sample (lockstep,
 and in real time with ``acknowledge_samples``, so that the plant times its response) and
 sends a liveness heartbeat (real time). At exit it writes a JSON report
@@ -55,6 +57,7 @@ from .error_source import ReferenceTracking
 from .gain_params import check_change, coerce_numbers, declare_gains
 from .gains import ObserverKind
 from .node_navigation import NodeNavigation
+from .node_path import NodePath
 from .node_sensors import NodeSensors
 from .scalar import vehicle_step
 from .scenario import load_scenario, Scenario, ScenarioError
@@ -193,6 +196,7 @@ class ControllerNode(Node):
         self.nav = NodeNavigation(self, sl, nominal) if sl.navigation.active else None
         self.consensus = sl.consensus
         self.inbox_taken = 0  # inbox messages taken (lockstep receipts count them)
+        self.path: NodePath | None = None  # content: path (node_path.py)
         self.heard: dict[int, int] = {}  # neighbour -> broadcasts of it taken
         # Per-sample messages travel as CDR bytes (uuv_msgs_py.cdr): odom/accel
         # subscriptions are raw, wrench and sync are published as bytes built with struct.
@@ -226,6 +230,8 @@ class ControllerNode(Node):
         if not self.consensus:
             self.source = ReferenceTracking(reference, np.array([sl.offset]))
             self._errors1 = self.source.errors1
+        elif self.path is not None:
+            self.source = self.path.source
         else:
             self.source = ConsensusTracking(sl.offset, sl.neighbours, sl.pinning_gain,
                                             reference, sl.formation_frame,
@@ -240,8 +246,12 @@ class ControllerNode(Node):
 
     def _create_consensus_endpoints(self, sl) -> None:
         """Create the broadcast trigger, the broadcast publishers and the inbox subscription."""
-        self.bcast = BroadcastTrigger(sl.broadcast, sl.channel, self.i, sl.team_size,
-                                      sl.sample_period_s)
+        if sl.path_scheme:
+            self.path = NodePath(self, sl)
+            self.bcast = self.path.trigger
+        else:
+            self.bcast = BroadcastTrigger(sl.broadcast, sl.channel, self.i, sl.team_size,
+                                          sl.sample_period_s)
         self._bcast_prefix = cdr.odometry_cdr_prefix(self.i)
         self.broadcast_pub = self.create_publisher(Odometry, names.BROADCAST, qos.CONTROL)
         self.btrig_pub = self.create_publisher(DiagnosticArray, names.BROADCAST_TRIGGER,
@@ -267,8 +277,18 @@ class ControllerNode(Node):
         said = ', '.join(f'{p.name} = {p.value}' for p in params if p.name.startswith('gains.'))
         self.get_logger().info(f'{said}: from the next sample on ({self.samples} handled)')
 
+    @property
+    def channel_taken(self) -> int:
+        """Messages taken from the channel node: inbox, and contacts (the receipts count them)."""
+        return self.inbox_taken + (0 if self.path is None else self.path.contacts_taken)
+
     def _on_inbox(self, data: bytes) -> None:
         """Take a neighbour's broadcast as the channel delivered it (sender in child_frame_id)."""
+        if self.path is not None:
+            self.inbox_taken += 1
+            stamp, j = self.path.take_frame(data)
+            self._inbox_receipt(stamp, j)
+            return
         stamp, eta, nu = cdr.odometry_from_cdr(data)
         self.inbox_taken += 1
         try:
@@ -279,9 +299,16 @@ class ControllerNode(Node):
                 and finite_within(nu, ABSURD_SPEED)) or j == 0:
             self._reject('inbox message', stamp, f'eta={eta.tolist()} nu={nu.tolist()}')
         elif self.source.receive(j, stamp * 1e-9, eta, nu):
+            self._inbox_receipt(stamp, j)
+            return
+        self._inbox_receipt(stamp, 0)
+
+    def _inbox_receipt(self, stamp: int, j: int) -> None:
+        """Count a broadcast of j taken (0: none); in lockstep, acknowledge it to the plant."""
+        if j:
             self.heard[j] = self.heard.get(j, 0) + 1
         if self.lockstep:  # the plant's channel waits for this receipt before the next sample
-            self.sync_pub.publish(cdr.sync_cdr(self.i, stamp * 1e-9, float(self.inbox_taken),
+            self.sync_pub.publish(cdr.sync_cdr(self.i, stamp * 1e-9, float(self.channel_taken),
                                                cdr.SYNC_INBOX))
 
     def announce(self) -> None:
@@ -482,18 +509,28 @@ class ControllerNode(Node):
 
     def _maybe_broadcast(self, stamp: int, t: float, eta: np.ndarray, nu: np.ndarray,
                          eta_e: np.ndarray, nu_d: np.ndarray) -> None:
-        said = self.bcast.speak(int(round(stamp / self.dt_ns)), self.source.informed, eta, nu,
-                                eta_e, nu_d)
-        if said is None:
-            return
-        d, b_eta, b_nu = said
-        self.broadcast_pub.publish(cdr.odometry_cdr(self._bcast_prefix, t, b_eta, b_nu))
-        self.btrig_pub.publish(messages.broadcast_event(self.i, t, d.seq, d.drift_m,
-                                                        d.threshold_m, d.cause))
+        k = int(round(stamp / self.dt_ns))
+        if self.path is not None:
+            said = self.path.speak(k, stamp, eta)
+            if said is None:
+                return
+            data, drift, cause = said
+            self.broadcast_pub.publish(data)
+            self.btrig_pub.publish(messages.broadcast_event(
+                self.i, t, self.bcast.seq, drift, self.slice.coordination.drift_m, cause))
+        else:
+            said = self.bcast.speak(k, self.source.informed, eta, nu, eta_e, nu_d)
+            if said is None:
+                return
+            d, b_eta, b_nu = said
+            self.broadcast_pub.publish(cdr.odometry_cdr(self._bcast_prefix, t, b_eta, b_nu))
+            self.btrig_pub.publish(messages.broadcast_event(self.i, t, d.seq, d.drift_m,
+                                                            d.threshold_m, d.cause))
         self.published[names.BROADCAST] += 1
         self.published[names.BROADCAST_TRIGGER] += 1
         if self.lockstep:  # before the acknowledgement, on the same (ordered) topic
-            self.sync_pub.publish(cdr.sync_cdr(self.i, t, float(d.seq), cdr.SYNC_BROADCAST))
+            self.sync_pub.publish(cdr.sync_cdr(self.i, t, float(self.bcast.seq),
+                                               cdr.SYNC_BROADCAST))
 
     def _on_applied(self, data: bytes) -> None:
         """Take the plant's wrench_applied echo: what the vehicle applies from its stamp on."""
@@ -542,9 +579,11 @@ class ControllerNode(Node):
         }
         if self.consensus:
             rep['broadcasts'] = self.bcast.seq
-            rep['broadcast_opportunities'] = self.bcast.opportunities
+            rep['broadcast_opportunities'] = getattr(self.bcast, 'opportunities', None)
             rep['inbox_taken'] = self.inbox_taken
             rep['heard'] = {names.vehicle_name(j): c for j, c in sorted(self.heard.items())}
+            if self.path is not None:
+                rep['path'] = self.path.report()
         if self.report_path:
             Path(self.report_path).write_text(json.dumps(rep, indent=1))
         return rep

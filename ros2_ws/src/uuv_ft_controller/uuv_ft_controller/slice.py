@@ -13,7 +13,10 @@ per controller (:meth:`ControllerSlice.to_dict`); :func:`slice_for` cuts it from
 :class:`~uuv_ft_controller.scenario.Scenario`, as the batch core does too.
 
 Without a ``communication`` section (the paper's scheme) a slice is "pinned, no neighbours":
-the vehicle tracks its offset copy of the reference, exactly as before.
+the vehicle tracks its offset copy of the reference, exactly as before. With
+``broadcast.content: path`` (coordinated path following, path_consensus.py) every vehicle
+holds the path (the shared plan), the announced pace segments (the unannounced ones only if
+pinned), the ``coordination`` and ``safety`` sections and who hears it (``listeners``).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from uuv_msgs_py.comms import BroadcastSpec, ChannelSpec, parse_channel
+from uuv_msgs_py.coordination import CoordinationSpec, SafetySpec, SpeedSegment
 from uuv_msgs_py.reference import SPath
 from uuv_msgs_py.schema import MissionError
 from uuv_msgs_py.sensing import navigation_from_dict, NavigationSpec
@@ -36,7 +40,8 @@ __all__ = ['ControllerSlice', 'slice_for', 'load_slice', 'SLICE_KEYS']
 
 SLICE_KEYS = ('vehicle', 'team_size', 'sample_period_s', 'saturate', 'gains', 'offset',
               'pinning_gain', 'reference', 'neighbours', 'consensus', 'formation_frame',
-              'broadcast', 'channel', 'model', 'navigation', 'sensors')
+              'broadcast', 'channel', 'model', 'navigation', 'sensors', 'speed_profile',
+              'coordination', 'safety', 'listeners')
 """Every key a slice file holds (a test checks that nothing else leaks into it)."""
 
 
@@ -52,7 +57,7 @@ class ControllerSlice:
     offset: tuple[float, float, float]
     pinning_gain: float = 1.0
     reference: SPath | None = None
-    """The path a pinned vehicle tracks (None for the others)."""
+    """The path a pinned vehicle tracks (None for the others; content path: every one's)."""
     neighbours: tuple[tuple[int, float, tuple[float, float, float]], ...] = ()
     consensus: bool = False
     formation_frame: str = 'world'
@@ -64,10 +69,23 @@ class ControllerSlice:
     """The vehicle's navigation filter and its own tuning (not the world's noise)."""
     sensors: bool = False
     """True: the vehicle reads /uuv_i/imu, dvl and usbl (not their noise), not odom and accel."""
+    speed_profile: tuple[SpeedSegment, ...] = ()
+    """content path: the pace segments it holds (announced; the others too if pinned)."""
+    coordination: CoordinationSpec | None = None
+    """content path: the gamma consensus (None: not this scheme)."""
+    safety: SafetySpec | None = None
+    """content path: the safety filter (None: none)."""
+    listeners: tuple[int, ...] = ()
+    """content path: the vehicles that hear it (its broadcast trigger needs them)."""
 
     @property
     def pinned(self) -> bool:
         return self.pinning_gain > 0
+
+    @property
+    def path_scheme(self) -> bool:
+        """Return True for coordinated path following (``broadcast.content: path``)."""
+        return self.consensus and self.broadcast.content == 'path'
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -91,6 +109,10 @@ class ControllerSlice:
                       for k in ('m', 'd_lin', 'd_quad', 'tau_max')},
             'navigation': self.navigation.to_dict(),
             'sensors': self.sensors,
+            'speed_profile': [g.to_dict() for g in self.speed_profile],
+            'coordination': None if self.coordination is None else self.coordination.to_dict(),
+            'safety': None if self.safety is None else self.safety.to_dict(),
+            'listeners': list(self.listeners),
         }
 
     @classmethod
@@ -119,6 +141,10 @@ class ControllerSlice:
                 model=VehicleParams(**data.get('model', {})),
                 navigation=navigation_from_dict(data.get('navigation')),
                 sensors=bool(data.get('sensors', False)),
+                speed_profile=tuple(SpeedSegment(**g) for g in data.get('speed_profile', ())),
+                coordination=_spec(CoordinationSpec, data.get('coordination')),
+                safety=_spec(SafetySpec, data.get('safety')),
+                listeners=tuple(int(j) for j in data.get('listeners', ())),
             )
         except GainsError as err:
             raise MissionError(str(err)) from None
@@ -141,16 +167,25 @@ def slice_for(scenario: Scenario, i: int) -> ControllerSlice:
     comm = scenario.communication
     if comm is None:
         return ControllerSlice(**base, reference=scenario.path)
-    if comm.broadcast.content == 'path':  # issue 24: path_consensus runs on the batch core
-        raise MissionError('communication.broadcast.content = path: batch core only so far '
-                           '(uuv_bringup.sim.batch); allowed state or target through the graph')
+    pinned = comm.pinning_gain(i) > 0
+    path = {}
+    if comm.broadcast.content == 'path':  # the shared plan (sim.path_network.path_knowledge)
+        path = {'reference': scenario.path, 'coordination': scenario.coordination or
+                CoordinationSpec(), 'safety': scenario.safety,
+                'speed_profile': tuple(g for g in scenario.speed_profile
+                                       if g.announced or pinned),
+                'listeners': tuple(comm.listeners(i))}
     neighbours = tuple((j, a, tuple(float(x) for x in offsets[j - 1]))
                        for j, a in comm.neighbours(i))
-    pinned = comm.pinning_gain(i) > 0
-    return ControllerSlice(**base, pinning_gain=comm.pinning_gain(i),
-                           reference=scenario.path if pinned else None, neighbours=neighbours,
+    return ControllerSlice(**{'reference': scenario.path if pinned else None, **base, **path},
+                           pinning_gain=comm.pinning_gain(i), neighbours=neighbours,
                            consensus=True, formation_frame=comm.formation_frame,
                            broadcast=comm.broadcast, channel=comm.channel)
+
+
+def _spec(cls, data):
+    """Return ``cls(**data)``, or None for None (a slice's coordination or safety)."""
+    return None if data is None else cls(**data)
 
 
 def load_slice(path: str | Path) -> ControllerSlice:

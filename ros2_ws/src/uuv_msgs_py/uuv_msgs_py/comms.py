@@ -69,7 +69,7 @@ eta_i - eta_e and nu_d, i.e. its estimate of the reference shifted by its slot (
 observer of the leader, Su and Huang, IEEE TAC 57(4), 2012). The law is the same; what
 differs is whether a vehicle's tracking transients travel down the graph. ``path``: the
 path parameter gamma, the pace and its latest change (coordinated path following,
-uuv_ft_controller.path_consensus; batch core only so far)."""
+uuv_ft_controller.path_consensus; through the graph node_path.py)."""
 
 BROADCAST_RULES = ('event', 'periodic')
 """``event``: when the neighbours' belief drifts (Seyboth et al. 2013); ``periodic``: every

@@ -25,6 +25,7 @@ __all__ = [
     'INBOX',
     'BROADCAST_TRIGGER',
     'CHANNEL_LOG',
+    'CONTACTS',
     'POSE_GT',
     'NAV',
     'IMU',
@@ -50,6 +51,9 @@ BROADCAST_TRIGGER = 'broadcast_trigger'
 """One DiagnosticArray per broadcast event (cdr.BROADCAST_KEYS)."""
 CHANNEL_LOG = '/channel/log'
 """The channel's accounting: one DiagnosticStatus per resolved reception (cdr.CHANNEL_KEYS)."""
+CONTACTS = 'contacts'
+"""What a vehicle's range-and-bearing sensor sees (geometry_msgs/PoseArray, body frame,
+uuv_msgs_py.contacts), from the channel node, with ``content: path`` and safety on."""
 POSE_GT = 'pose_gt'
 """The true state (nav_msgs/Odometry, as uuv_simulator's ``pose_gt``), published by the plant
 at every sample when its measurements are not the truth (a ``noise`` or ``sensors`` section)."""
@@ -115,12 +119,14 @@ def parse_vehicle_topic(topic: str) -> tuple[int, str] | None:
 
 
 def recorded_topics(n: int, consensus: bool = False, ground_truth: bool = False,
-                    navigation: bool = False, sensors: bool = False) -> list[tuple[str, str]]:
+                    navigation: bool = False, sensors: bool = False,
+                    contacts: bool = False) -> list[tuple[str, str]]:
     """
     (topic, ROS 2 type) the recorder writes, in order; ``consensus``: the network's too.
 
     ``ground_truth``: /uuv_i/pose_gt; ``navigation``: /uuv_i/nav; ``sensors``: /uuv_i/imu,
-    dvl and usbl instead of odom and accel.
+    dvl and usbl instead of odom and accel; ``contacts``: /uuv_i/contacts (the
+    range-and-bearing scans of ``content: path`` with safety on).
     """
     topics = [
         (PATH_TOPIC, 'nav_msgs/msg/Path'),
@@ -151,6 +157,8 @@ def recorded_topics(n: int, consensus: bool = False, ground_truth: bool = False,
                 (vehicle_topic(i, BROADCAST_TRIGGER), 'diagnostic_msgs/msg/DiagnosticArray'),
                 (vehicle_topic(i, INBOX), 'nav_msgs/msg/Odometry'),
             ]
+        if contacts:
+            topics.append((vehicle_topic(i, CONTACTS), 'geometry_msgs/msg/PoseArray'))
     if consensus:
         topics.append((CHANNEL_LOG, 'diagnostic_msgs/msg/DiagnosticArray'))
     return topics

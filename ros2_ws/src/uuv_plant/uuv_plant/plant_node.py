@@ -55,6 +55,7 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import TimeReference
 from uuv_msgs_py import cdr, names, qos
+from uuv_msgs_py.contacts import scanned
 from uuv_msgs_py.mission import load_mission, Mission, MissionError
 from uuv_node_runtime.lifecycle import (
     declare_parameters,
@@ -208,11 +209,11 @@ class PlantNode(Node):
         self.channel: ChannelNode | None = None
         if sc.communication is not None:
             self.channel = ChannelNode(sc.communication, self.dt, lambda: self.plant.eta,
-                                       self.guard)
+                                       self.guard, sc.safety)
         # Every topic of the fleet: at most one publisher each (checked once per wall second).
         self.fleet_topics = [t for t, _ in names.recorded_topics(
             self.n, sc.communication is not None, sc.ground_truth, sc.navigation.active,
-            sc.sensors is not None)] + [
+            sc.sensors is not None, scanned(sc.communication, sc.safety))] + [
             names.vehicle_topic(i, names.SYNC) for i in range(1, self.n + 1)] + ['/clock']
         self.bcast_claim = [0] * self.n  # lockstep: the broadcast seq each controller claimed
         self.inbox_ack = [0] * self.n  # lockstep: inbox messages each controller has taken
@@ -546,7 +547,7 @@ def _owes_sample(node: PlantNode, j: int) -> str | None:
 def _owes_echo(node: PlantNode, j: int) -> str | None:
     if node.applied_ack[j] < node.echo_pending[j]:
         return 'no receipt of its wrench_applied echo'
-    if node.channel is not None and node.inbox_ack[j] < node.channel.inbox_sent[j]:
+    if node.channel is not None and node.inbox_ack[j] < node.channel.owed(j):
         return 'no receipt of its inbox'
     return None
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
-from uuv_bringup.analysis import consensus_metrics
+from uuv_bringup.analysis import consensus_metrics, path_metrics
 from uuv_bringup.analysis.decode import (
     cdr_odometry_stamp,
     decode_channel_log,
@@ -549,6 +549,9 @@ def analyze_bag(
         a.consensus = _load_consensus(raw, sc, vehicles, ref, tolerance, notes)
         if a.consensus is not None:
             a.metrics['consensus'] = a.consensus.summary
+            if sc.communication.broadcast.content == 'path':  # issue 24
+                a.metrics['coordination'] = path_metrics.coordination_summary(
+                    a.consensus.t, a.consensus.eta, sc, path_metrics.reports_folder(path))
     return a
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-__all__ = ['fmt', 'report_table', 'consensus_table']
+__all__ = ['fmt', 'report_table', 'consensus_table', 'coordination_lines']
 
 
 def fmt(x, spec: str = '.3g') -> str:
@@ -83,6 +83,9 @@ def report_table(result: dict) -> str:
         if bag.get('consensus') is not None:
             lines.append('  consensus over the acoustic network:')
             lines += ['    ' + ln for ln in consensus_table(bag['consensus']).splitlines()]
+        if bag.get('coordination') is not None:
+            lines.append('  coordinated path following (content: path):')
+            lines += ['    ' + ln for ln in coordination_lines(bag['coordination'])]
         for dim, st in (f.get('fixed_time') or {}).items():
             lines.append(
                 f'  Theorem 2, {dim}: T_max {st["T_max_s"]:.2f} s (theta 0.5: '
@@ -146,3 +149,27 @@ def consensus_table(summary: Mapping[str, Any]) -> str:
         f'{f["delivered"]}/{f["frames"]} ({fmt(f["delivered_share"], ".3f")})'
     )
     return '\n'.join(lines)
+
+
+def coordination_lines(c: dict) -> list[str]:
+    """Return the text lines of a path_metrics.coordination_summary."""
+    ds = c['safety_distance_m']
+    lines = [f'safety filter: {"off" if ds is None else f"on, distance {ds:g} m"}']
+    s = c.get('separation')
+    if s is not None:
+        lines.append(f'separation (recorded poses): min distance {fmt(s["min_distance_m"], ".3f")}'
+                     f' m; margin against min(1 m, initial) {fmt(s["margin_m"], ".3f")} m '
+                     f'(pair {s["pair"]} at {s["t_s"]:.2f} s; >= 0: held)')
+    if not c['vehicles']:
+        lines.append('per vehicle: no controller reports beside the bag')
+        return lines
+    for name, v in c['vehicles'].items():
+        causes = ', '.join(f'{k} {m}' for k, m in sorted(v['broadcast_causes'].items()))
+        lines.append(f'{name}: safety acted {fmt(v["safety_acted_share"], ".3f")} of the '
+                     f'samples; broadcasts: {causes or "none"}; '
+                     f'gamma at the end {fmt(v["gamma_final"], ".3f")} s')
+    f = c['fleet']
+    causes = ', '.join(f'{k} {m}' for k, m in sorted(f['broadcast_causes'].items()))
+    lines.append(f'fleet: safety acted {fmt(f["safety_acted_share"], ".3f")} of the samples '
+                 f'(mean over vehicles); broadcasts: {causes or "none"}')
+    return lines

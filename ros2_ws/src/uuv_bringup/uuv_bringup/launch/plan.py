@@ -18,6 +18,7 @@ from uuv_bringup.viewer import viewer_core
 from uuv_ft_controller.scenario import Scenario
 from uuv_ft_controller.slice import slice_for
 from uuv_msgs_py import names
+from uuv_msgs_py.contacts import scanned
 
 __all__ = ['LaunchSettings', 'NodeSpec', 'LaunchPlan', 'FleetOptions', 'ViewOptions',
            'fleet_plan', 'join_plan', 'joined_plan', 'controller_params', 'ROLES',
@@ -189,6 +190,7 @@ def fleet_plan(sc: Scenario, o: FleetOptions) -> LaunchPlan:
             'consensus': sc.communication is not None,
             'ground_truth': sc.ground_truth, 'navigation': sc.navigation.active,
             'sensors': sc.sensors is not None,
+            'contacts': scanned(sc.communication, sc.safety),
             'max_bag_size_mb': float(o.max_bag_size_mb),
             'max_bag_duration_s': float(o.max_bag_duration_s),
             'report': str(reports / 'recorder.json')}, o.env))

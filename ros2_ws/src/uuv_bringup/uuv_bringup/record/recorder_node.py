@@ -99,6 +99,8 @@ PARAMETERS = (
     Param('navigation', False, "also record the controllers' navigation estimates, /uuv_i/nav"),
     Param('sensors', False, "record the plant's sensor topics /uuv_i/imu, dvl, usbl instead of "
           'odom and accel'),
+    Param('contacts', False, 'also record the range-and-bearing scans /uuv_i/contacts '
+          '(content: path with safety on)'),
     Param('report', '', 'JSON report of the messages written per topic, written at exit; '
           "'' = none", "a file path or ''"),
 )
@@ -143,7 +145,8 @@ class RecorderNode(Node):
         for topic, typename in names.recorded_topics(n, bool(v['consensus']),
                                                      bool(v['ground_truth']),
                                                      bool(v['navigation']),
-                                                     bool(v['sensors'])):
+                                                     bool(v['sensors']),
+                                                     bool(v['contacts'])):
             profile = qos.LATCHED if topic in names.LATCHED_TOPICS else qos.CONTROL
             channel = self.writer.add_connection(topic, typename, offered_qos(profile))
             self.counts[topic] = 0
