@@ -25,6 +25,7 @@ from uuv_ft_controller.slice import ControllerSlice, slice_for, SLICE_KEYS
 from uuv_msgs_py import names
 from uuv_msgs_py.contacts import contacts_message, contacts_readings, scanned
 from uuv_msgs_py.coordination import CoordinationSpec, SpeedSegment
+from uuv_msgs_py.schema import MissionError
 from uuv_plant.range_sensor import RangeBearingSensor
 
 MIXED = (SpeedSegment(1.0, 3.0, 0.8, True), SpeedSegment(4.0, 6.0, 1.2, False))
@@ -58,8 +59,8 @@ def test_the_node_builds_the_batch_cores_source_and_trigger(ring):
         node_src, node_trig = path_scheme(slice_for(ring, i))
         batch_src = CoordinatedPathFollowing(**path_knowledge(ring, i))
         batch_trig = PathBroadcastTrigger(
-            ring.coordination or CoordinationSpec(), ring.communication.channel, i, ring.n_vehicles, dt,
-            ring.path.speed_mps, ring.communication.listeners(i))
+            ring.coordination or CoordinationSpec(), ring.communication.channel, i,
+            ring.n_vehicles, dt, ring.path.speed_mps, ring.communication.listeners(i))
         j = ring.communication.neighbours(i)[0][0]
         heard = PathFrame(j, 1, 2.0, 2.05, 1.0, 0, 0.0, 1.0, 0.0, 0.0, 0.0).quantised()
         sensed = [np.array([1.0, 0.5])]
@@ -120,3 +121,10 @@ def test_the_recorder_lists_the_scans_only_when_asked():
     with_scans = dict(names.recorded_topics(2, True, contacts=True))
     assert with_scans['/uuv_2/contacts'] == 'geometry_msgs/msg/PoseArray'
     assert '/uuv_1/contacts' not in dict(names.recorded_topics(2, True))
+
+
+def test_a_path_slice_without_the_path_is_refused_in_one_line(ring):
+    sl = replace(slice_for(ring, 2), reference=None)
+    with pytest.raises(MissionError, match='content path needs the path') as err:
+        path_scheme(sl)
+    assert '\n' not in str(err.value)

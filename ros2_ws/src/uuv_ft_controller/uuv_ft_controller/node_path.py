@@ -29,6 +29,8 @@ import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 from uuv_msgs_py import cdr, names, qos
 from uuv_msgs_py.contacts import contacts_readings
+from uuv_msgs_py.coordination import CoordinationSpec
+from uuv_msgs_py.schema import MissionError
 
 from .path_consensus import (CoordinatedPathFollowing, PaceKnowledge, PathBroadcastTrigger,
                              PathFrame)
@@ -40,7 +42,10 @@ __all__ = ['NodePath', 'path_scheme', 'frame_to_odometry', 'frame_from_odometry'
 
 def path_scheme(sl: ControllerSlice) -> tuple[CoordinatedPathFollowing, PathBroadcastTrigger]:
     """Return vehicle ``sl.vehicle``'s error source and broadcast trigger from its slice."""
-    spec, b = sl.coordination, sl.pinning_gain
+    if sl.reference is None:
+        raise MissionError(f'slice of uuv_{sl.vehicle}: content path needs the path '
+                           '(reference); allowed a slice written by the launcher')
+    spec, b = sl.coordination or CoordinationSpec(), sl.pinning_gain
     pace = PaceKnowledge([g for g in sl.speed_profile if g.announced],
                          [g for g in sl.speed_profile if not g.announced] if b > 0 else (),
                          spec.pace_lead_s)
@@ -97,7 +102,9 @@ class NodePath:
         self.source, self.trigger = path_scheme(sl)
         self.speed = sl.reference.speed_mps
         self.contacts_taken = 0
-        self._eta = None  # the pose estimate of the last sample (a scan is placed with it)
+        # The pose estimate of the last sample (the node calls speak at every sample): the
+        # scan of that sample, which arrives before the next one, is placed with it.
+        self._eta = None
         if sl.safety is not None and sl.safety.enabled:
             node.create_subscription(PoseArray, names.CONTACTS, self._on_contacts, qos.CONTROL,
                                      raw=True,
@@ -131,10 +138,13 @@ class NodePath:
     def _on_contacts(self, data: bytes) -> None:
         m = deserialize_message(data, PoseArray)
         readings = contacts_readings(m)
-        if self._eta is not None:
+        node = self.node
+        if not all(math.isfinite(r) and math.isfinite(b) for _, r, b in readings):
+            node._reject('contacts', m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
+                         f'{readings}')
+        elif self._eta is not None:
             self.source.sensed = to_world(self._eta, readings)
         self.contacts_taken += 1
-        node = self.node
         if node.lockstep:  # the plant waits for every message of the channel to be taken
             stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
             node.sync_pub.publish(cdr.sync_cdr(node.i, stamp, float(node.channel_taken),
