@@ -62,7 +62,7 @@ def test_the_node_builds_the_batch_cores_source_and_trigger(ring):
             ring.coordination or CoordinationSpec(), ring.communication.channel, i,
             ring.n_vehicles, dt, ring.path.speed_mps, ring.communication.listeners(i))
         j = ring.communication.neighbours(i)[0][0]
-        heard = PathFrame(j, 1, 2.0, 2.05, 1.0, 0, 0.0, 1.0, 0.0, 0.0, 0.0).quantised()
+        heard = PathFrame(j, 1, 2.0, 2.05, 1.0, 0, 0.0, 1.0, 0.0, 0.0).quantised()
         sensed = [np.array([1.0, 0.5])]
         said = []
         for k in range(700):
@@ -80,24 +80,29 @@ def test_the_node_builds_the_batch_cores_source_and_trigger(ring):
         assert node_src.safe.acted == batch_src.safe.acted > 0
 
 
-@pytest.mark.parametrize('psi, seq', [(0.3, 1), (-3.1, 300), (math.pi, 255)])
-def test_a_frame_crosses_the_wire_unchanged(psi, seq):
-    frame = PathFrame(3, seq, 12.34, 12.3456789, 0.8, 2, 20.5, 1.2, -4.25, 7.5, psi).quantised()
+@pytest.mark.parametrize('seq, prev', [(1, (0, 0.0, 1.0)), (300, (1, 15.0, 0.9))])
+def test_a_frame_crosses_the_wire_unchanged(seq, prev):
+    frame = PathFrame(3, seq, 12.34, 12.3456789, 0.8, 2, 20.5, 1.2, -4.25, 7.5,
+                      *prev).quantised()
     stamp_ns = 12_340_000_000
-    data = serialize_message(frame_to_odometry(frame, stamp_ns))
-    m = deserialize_message(data, type(frame_to_odometry(frame, stamp_ns)))
-    assert m.child_frame_id == names.base_frame(3)
-    assert m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec == stamp_ns
-    back = frame_from_odometry(m)
-    # psi = +-pi: the frame's 1e-4 rounding may give 3.1416 > pi, the quaternion brings back
-    # the same angle as -3.1416 (no receiver reads psi; the consensus reads gamma and pace).
-    assert replace(back, psi=frame.psi) == frame
-    assert abs(math.remainder(back.psi - frame.psi, 2 * math.pi)) < 1e-4  # its resolution
+    m = frame_to_odometry(frame, stamp_ns)
+    back = deserialize_message(serialize_message(m), type(m))
+    assert back.child_frame_id == names.base_frame(3)
+    assert back.header.stamp.sec * 1_000_000_000 + back.header.stamp.nanosec == stamp_ns
+    assert (back.pose.pose.position.x, back.pose.pose.position.y) == (-4.25, 7.5)
+    assert frame_from_odometry(back) == frame
+
+
+def test_a_frame_sent_under_another_name_is_refused():
+    m = frame_to_odometry(PathFrame.plan(2), 0)
+    m.child_frame_id = names.base_frame(3)
+    with pytest.raises(ValueError, match='sent as uuv_3'):
+        frame_from_odometry(m)
 
 
 def test_a_frame_with_non_finite_values_is_refused():
     m = frame_to_odometry(PathFrame.plan(2), 0)
-    m.twist.twist.linear.x = math.nan
+    m.pose.covariance[3] = math.nan  # gamma
     with pytest.raises(ValueError, match='non-finite'):
         frame_from_odometry(m)
 

@@ -7,11 +7,11 @@ as the batch core builds them from the scenario (uuv_bringup.sim.path_network), 
 forms of what it sends and hears (docs/consensus.md, "Through the graph"):
 
 * ``broadcast`` / ``inbox``: nav_msgs/Odometry carrying a :class:`PathFrame` with the values
-  the 29-byte modem frame holds (the quantised frame): header.stamp the sample (the channel
-  times the frame from it; the frame's ms stamp is its rounding), child_frame_id the sender's
-  base frame, pose the sender's (x, y, psi), twist.twist.linear (gamma s, pace, change pace),
-  twist.twist.angular (change t_apply s, change version, seq mod 256). A receiver decodes
-  exactly the frame the batch core hands over.
+  the modem frame holds (the quantised frame): header.stamp the sample (the channel times
+  the frame from it), child_frame_id the sender's base frame, pose.position the sender's
+  (x, y), and the frame's fields in :class:`PathFrame` order as the first entries of
+  pose.covariance (not a covariance: the frame, whatever fields it has; twist zero). A
+  receiver decodes exactly the frame the batch core hands over.
 * ``contacts``: geometry_msgs/PoseArray, the range-and-bearing scan the channel node takes on
   the true positions (uuv_plant.channel_node): one position per vehicle seen, in the body
   frame (r cos b, r sin b); the vehicle places it in the world with its own estimate of its
@@ -21,6 +21,7 @@ forms of what it sends and hears (docs/consensus.md, "Through the graph"):
 
 from __future__ import annotations
 
+from dataclasses import fields
 import math
 
 from geometry_msgs.msg import PoseArray
@@ -57,6 +58,10 @@ def path_scheme(sl: ControllerSlice) -> tuple[CoordinatedPathFollowing, PathBroa
     return source, trigger
 
 
+_FIELDS = tuple((f.name, f.type in ('int', int)) for f in fields(PathFrame))
+"""The frame's fields in order, and whether each is an integer (the wire carries float64)."""
+
+
 def frame_to_odometry(frame: PathFrame, stamp_ns: int) -> Odometry:
     """Return the Odometry that carries ``frame`` (module docstring), stamped at the sample."""
     m = Odometry()
@@ -64,27 +69,23 @@ def frame_to_odometry(frame: PathFrame, stamp_ns: int) -> Odometry:
     m.header.frame_id = names.WORLD_FRAME
     m.child_frame_id = names.base_frame(frame.sender)
     m.pose.pose.position.x, m.pose.pose.position.y = float(frame.x), float(frame.y)
-    o = m.pose.pose.orientation
-    o.x, o.y, o.z, o.w = cdr.yaw_to_quaternion(frame.psi)
-    lin, ang = m.twist.twist.linear, m.twist.twist.angular
-    lin.x, lin.y, lin.z = float(frame.gamma), float(frame.pace), float(frame.change_pace)
-    ang.x, ang.y, ang.z = float(frame.t_apply_s), float(frame.version), float(frame.seq % 256)
+    cov = [0.0] * 36
+    for k, (name, _) in enumerate(_FIELDS):
+        cov[k] = float(getattr(frame, name))
+    m.pose.covariance = cov
     return m
 
 
 def frame_from_odometry(m: Odometry) -> PathFrame:
     """Return the frame an Odometry carries (ValueError: not a vehicle's, or not finite)."""
     sender = names.vehicle_index(m.child_frame_id)
-    stamp_ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-    p, o = m.pose.pose.position, m.pose.pose.orientation
-    lin, ang = m.twist.twist.linear, m.twist.twist.angular
-    values = (p.x, p.y, lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
+    values = [float(v) for v in m.pose.covariance[:len(_FIELDS)]]
     if not all(math.isfinite(v) and abs(v) < 1e9 for v in values):
         raise ValueError(f'non-finite or absurd path frame {values}')
-    frame = PathFrame(sender, int(ang.z), round(stamp_ns * 1e-6) / 1e3, lin.x, lin.y,
-                      int(ang.y), ang.x, lin.z, p.x, p.y,
-                      cdr.quaternion_to_yaw(o.x, o.y, o.z, o.w))
-    return frame.quantised()
+    kw = {name: int(round(v)) if is_int else v for (name, is_int), v in zip(_FIELDS, values)}
+    if kw['sender'] != sender:
+        raise ValueError(f"path frame of uuv_{kw['sender']} sent as {m.child_frame_id}")
+    return PathFrame(**kw).quantised()
 
 
 def to_world(eta_i, readings) -> list[np.ndarray]:
