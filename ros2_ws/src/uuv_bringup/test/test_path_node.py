@@ -133,3 +133,10 @@ def test_a_path_slice_without_the_path_is_refused_in_one_line(ring):
     with pytest.raises(MissionError, match='content path needs the path') as err:
         path_scheme(sl)
     assert '\n' not in str(err.value)
+
+
+def test_path_graph_refuses_an_unknown_case_in_one_line(capsys):
+    from uuv_bringup.experiments import path_graph
+    assert path_graph.main(['--cases', 'ring3_unannounced,nope']) == 2
+    out = capsys.readouterr().out
+    assert "'nope'" in out and 'ring3_unannounced' in out and len(out.strip().splitlines()) == 1

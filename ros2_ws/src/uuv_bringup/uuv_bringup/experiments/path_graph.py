@@ -1,0 +1,112 @@
+"""
+Coordinated path following through the graph: path_results' cases, run by run_fleet.
+
+``python -m uuv_bringup.experiments.path_graph --cases a,b [--duration S] [--out DIR]
+[--json F] [--no-batch]`` writes each case's mission (path_results.variant: the shipped
+scenario with ``content: path``, the acceptance pace, safety on or off) to DIR, runs it
+through the ROS graph (lockstep, one process per controller), and prints what
+path_results.measure prints for the batch core, from the bag and the controllers' reports:
+the worst pair error from 60 s (consecutive pairs of a directed graph or chain10, else the
+graph's edges), broadcasts per vehicle per second, the minimum distance between any two
+vehicles and the share of samples the safety filter acted; with the batch core's figures
+beside them unless ``--no-batch``. Cases run one after the other (one graph at a time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+from uuv_bringup.analysis import consensus_metrics as cm
+from uuv_bringup.experiments.path_results import CASES, measure, variant
+from uuv_bringup.launch.rosenv import ros_environment
+from uuv_bringup.paths import RUN_FLEET
+
+__all__ = ['graph_measure', 'main']
+
+FIGURES = ('worst_pair_from_60_m', 'rms_pair_from_60_m', 'broadcasts_per_vehicle_s',
+           'min_distance_m', 'safety_acted_share')
+"""The figures printed for each core (path_results.measure's keys)."""
+
+
+def _pairs(sc) -> list:
+    """Return the pairs path_results.measure scores (its rule, repeated here)."""
+    comm = sc.communication
+    if sc.name == 'consensus_chain10' or comm.directed:
+        return cm.consecutive_pairs(sc.n_vehicles)
+    return cm.edge_pairs(comm)
+
+
+def graph_measure(sc, out: Path, t_from: float = 60.0) -> dict:
+    """Run ``sc`` through the graph into ``out`` and return path_results.measure's figures."""
+    from uuv_bringup.analysis.bag_analysis import analyze_bag
+
+    out.mkdir(parents=True, exist_ok=True)
+    mission = out / f'{sc.name}.json'
+    mission.write_text(json.dumps(sc.to_dict()))
+    bag = out / 'run'
+    cmd = [*RUN_FLEET, '--scenario', str(mission), '--out', str(bag), '--quiet']
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, env=ros_environment(set_domain=False), capture_output=True,
+                          text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f'run_fleet failed ({proc.returncode}): {proc.stderr.strip()}')
+    a = analyze_bag(bag)
+    c = a.consensus
+    n = sc.n_vehicles
+    err = cm.pair_errors(c.eta, sc.offsets(), _pairs(sc))
+    late = c.t >= t_from
+    bc = sum(v.size for v in c.broadcasts.values())
+    co = a.metrics['coordination']
+    return {
+        'scenario': sc.name, 'vehicles': n,
+        'worst_pair_from_60_m': float(err[late].max()) if late.any() else 0.0,
+        'rms_pair_from_60_m': float(np.sqrt(np.mean(err[late] ** 2))) if late.any() else 0.0,
+        'broadcasts_per_vehicle_s': bc / n / sc.mission_duration_s,
+        'min_distance_m': co['separation']['min_distance_m'],
+        'safety_acted_share': co['fleet']['safety_acted_share'] or 0.0,
+        'causes': co['fleet']['broadcast_causes'], 'wall_s': wall, 'bag': str(bag),
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='path_graph', description=__doc__.splitlines()[1])
+    ap.add_argument('--duration', type=float, default=120.0)
+    ap.add_argument('--cases', required=True, help='comma-separated: ' + ', '.join(CASES))
+    ap.add_argument('--out', type=Path, default=None, help='folder of the runs (default: a '
+                    'temporary one)')
+    ap.add_argument('--json', default=None)
+    ap.add_argument('--no-batch', action='store_true', help='the graph only')
+    a = ap.parse_args(argv)
+    cases = a.cases.split(',')
+    bad = [c for c in cases if c not in CASES or c.endswith('_harsh')]
+    if bad:
+        print(f'--cases: {bad[0]!r}: allowed {", ".join(c for c in CASES if "harsh" not in c)}')
+        return 2
+    root = a.out or Path(tempfile.mkdtemp(prefix='path_graph_'))
+    results = {}
+    for case in cases:
+        name, announced, safety = CASES[case]
+        sc = variant(name, announced, safety, 60.0 if name == 'consensus_star30'
+                     else a.duration)
+        g = graph_measure(sc, root / case)
+        row = {'graph': g}
+        if not a.no_batch:
+            row['batch'] = measure(sc)
+        results[case] = row
+        for core, m in row.items():
+            print(f'{case} {core}: ' + ', '.join(f'{k} {m[k]:.4g}' for k in FIGURES)
+                  + f', causes {m["causes"]}, wall {m["wall_s"]:.1f} s')
+    if a.json:
+        Path(a.json).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
