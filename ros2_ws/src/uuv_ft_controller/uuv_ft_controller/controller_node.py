@@ -517,7 +517,7 @@ class ControllerNode(Node):
             data, drift, cause = said
             self.broadcast_pub.publish(data)
             self.btrig_pub.publish(messages.broadcast_event(
-                self.i, t, self.bcast.seq, drift, self.slice.coordination.drift_m, cause))
+                self.i, t, self.bcast.seq, drift, self.bcast.spec.drift_m, cause))
         else:
             said = self.bcast.speak(k, self.source.informed, eta, nu, eta_e, nu_d)
             if said is None:
