@@ -9,7 +9,9 @@ path_results.measure prints for the batch core, from the bag and the controllers
 the worst pair error from 60 s (consecutive pairs of a directed graph or chain10, else the
 graph's edges), broadcasts per vehicle per second, the minimum distance between any two
 vehicles and the share of samples the safety filter acted; with the batch core's figures
-beside them unless ``--no-batch``. Cases run one after the other (one graph at a time).
+beside them unless ``--no-batch``; ``--events``: also whether every wrench and broadcast
+event of every vehicle falls on the batch core's sample (:func:`event_agreement`). Cases run
+one after the other (one graph at a time).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from uuv_bringup.experiments.path_results import CASES, measure, variant
 from uuv_bringup.launch.rosenv import ros_environment
 from uuv_bringup.paths import RUN_FLEET
 
-__all__ = ['graph_measure', 'main']
+__all__ = ['graph_measure', 'event_agreement', 'main']
 
 FIGURES = ('worst_pair_from_60_m', 'rms_pair_from_60_m', 'broadcasts_per_vehicle_s',
            'min_distance_m', 'safety_acted_share')
@@ -75,6 +77,32 @@ def graph_measure(sc, out: Path, t_from: float = 60.0) -> dict:
     }
 
 
+def event_agreement(sc, bag: Path) -> dict:
+    """
+    Return how the graph's run in ``bag`` agrees with the batch core's, vehicle by vehicle.
+
+    ``differing``: [(vehicle, first sample time whose wrench or broadcast event differs, s)];
+    ``max_position_difference_m`` over every vehicle and sample.
+    """
+    from uuv_bringup.analysis.bag_analysis import analyze_bag
+    from uuv_bringup.sim.batch import simulate
+
+    res = simulate(sc)
+    a = analyze_bag(bag)
+    stamps = np.round(res.t * 1e9).astype(np.int64)
+    differing, worst = [], 0.0
+    for i in range(1, sc.n_vehicles + 1):
+        v = a.vehicles[f'uuv_{i}']
+        sent = np.round(a.consensus.broadcasts[i] * 1e9).astype(np.int64)
+        bad = ((np.isin(stamps, v.event_t_ns) != res.event[:, i - 1])
+               | (np.isin(stamps, sent) != res.broadcast[:, i - 1]))
+        if bad.any():
+            differing.append((i, float(res.t[int(np.argmax(bad))])))
+        k = min(v.eta.shape[0], res.eta.shape[0])
+        worst = max(worst, float(np.abs(v.eta[:k, :2] - res.eta[:k, i - 1, :2]).max()))
+    return {'differing': differing, 'max_position_difference_m': worst}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='path_graph', description=__doc__.splitlines()[1])
     ap.add_argument('--duration', type=float, default=120.0)
@@ -83,6 +111,8 @@ def main(argv=None) -> int:
                     'temporary one)')
     ap.add_argument('--json', default=None)
     ap.add_argument('--no-batch', action='store_true', help='the graph only')
+    ap.add_argument('--events', action='store_true', help='also compare every event with a '
+                    'batch run (event_agreement)')
     a = ap.parse_args(argv)
     cases = a.cases.split(',')
     bad = [c for c in cases if c not in CASES or c.endswith('_harsh')]
@@ -99,10 +129,15 @@ def main(argv=None) -> int:
         row = {'graph': g}
         if not a.no_batch:
             row['batch'] = measure(sc)
-        results[case] = row
         for core, m in row.items():
             print(f'{case} {core}: ' + ', '.join(f'{k} {m[k]:.4g}' for k in FIGURES)
                   + f', causes {m["causes"]}, wall {m["wall_s"]:.1f} s')
+        if a.events:
+            row['events'] = ev = event_agreement(sc, Path(g['bag']))
+            print(f'{case} events: vehicles with a differing event (vehicle, first t s): '
+                  f'{ev["differing"] or "none"}; max position difference '
+                  f'{ev["max_position_difference_m"]:.3g} m')
+        results[case] = row
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=1))
     return 0
