@@ -160,7 +160,8 @@ def test_a_sensors_run_is_drawn_from_the_truth(tmp_path):
     lines: list[str] = []
     try:
         s = viewer_client.watch(_url(proc, lines), ('/viewer/scene', '/viewer/position_error'),
-                                seconds=2.0, timeout_s=120.0, start_topic='/viewer/scene')
+                                seconds=2.0, timeout_s=120.0,
+                                start_topic='/viewer/position_error')
         code = proc.wait(timeout=300)
     finally:
         if proc.poll() is None:
