@@ -146,10 +146,17 @@ def ignore_further_signals() -> None:
 
     A node that is already stopping writes its report and closes its files
     without a second signal cutting that short (rclpy's handler raises
-    KeyboardInterrupt after shutting the context down).
+    KeyboardInterrupt after shutting the context down). A second signal that
+    arrives while this runs (a stopped process resumed with two SIGINTs pending:
+    the launcher's and its supervisor's) raises there once; it is the same stop.
     """
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, signal.SIG_IGN)
+    while True:
+        try:
+            for s in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(s, signal.SIG_IGN)
+            return
+        except KeyboardInterrupt:
+            continue
 
 
 def stopped_by_shutdown(err: BaseException) -> bool:
@@ -272,7 +279,10 @@ def run_node(
                 pass
             code, cause = ExitCode.FAILURE, f'{name}: failed: {type(err).__name__}: {err}'
     finally:
-        ignore_further_signals()
+        try:
+            ignore_further_signals()
+        except KeyboardInterrupt:  # raised before the call got into its own loop
+            ignore_further_signals()
         code, late = _finish_all(nodes, finish, code, name)
         for line in late + ([cause] if cause else []):
             say(line)
