@@ -15,8 +15,8 @@ forms of what it sends and hears (docs/consensus.md, "Through the graph"):
 * ``contacts``: geometry_msgs/PoseArray, the range-and-bearing scan the channel node takes on
   the true positions (uuv_plant.channel_node): one position per vehicle seen, in the body
   frame (r cos b, r sin b); the vehicle places it in the world with its own estimate of its
-  pose at the scan (:func:`to_world`, the formula of uuv_plant.range_sensor, which a
-  controller may not import).
+  pose at the scan (``uuv_msgs_py.coordination.readings_to_world``, the formula the plant's
+  sensor model and the batch core use too).
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from uuv_msgs_py import cdr, names, qos
 from uuv_msgs_py.contacts import contacts_readings
 from uuv_msgs_py.coordination import CoordinationSpec
+from uuv_msgs_py.coordination import readings_to_world as to_world
 from uuv_msgs_py.schema import MissionError
 
 from .path_consensus import (CoordinatedPathFollowing, PaceKnowledge, PathBroadcastTrigger,
@@ -86,13 +87,6 @@ def frame_from_odometry(m: Odometry) -> PathFrame:
     if kw['sender'] != sender:
         raise ValueError(f"path frame of uuv_{kw['sender']} sent as {m.child_frame_id}")
     return PathFrame(**kw).quantised()
-
-
-def to_world(eta_i, readings) -> list[np.ndarray]:
-    """Return the world positions of ``readings`` seen from (an estimate of) ``eta_i``."""
-    x, y, psi = (float(v) for v in np.asarray(eta_i, dtype=float).reshape(3))
-    return [np.array([x + r * np.cos(psi + b), y + r * np.sin(psi + b)])
-            for _, r, b in readings]
 
 
 class NodePath:

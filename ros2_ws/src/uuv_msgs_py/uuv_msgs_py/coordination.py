@@ -16,11 +16,13 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
+import numpy as np
+
 from .schema import check_keys, key_path, MissionError, shown
 from .schema import number as _num
 
-__all__ = ['SpeedSegment', 'CoordinationSpec', 'SafetySpec', 'parse_speed_profile',
-           'parse_coordination', 'parse_safety', 'pace_at']
+__all__ = ['SpeedSegment', 'CoordinationSpec', 'SafetySpec', 'readings_to_world',
+           'parse_speed_profile', 'parse_coordination', 'parse_safety', 'pace_at']
 
 MAX_SEGMENTS = 64
 """Most segments a speed profile may hold (each is a breakpoint every sample looks at)."""
@@ -62,6 +64,19 @@ class CoordinationSpec:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+def readings_to_world(eta_i, readings) -> list[np.ndarray]:
+    """
+    Return the world positions of range-and-bearing ``readings`` seen from ``eta_i``.
+
+    ``readings``: ``[(j, range_m, bearing_rad from the heading), ...]``; ``eta_i``: the
+    vehicle's own (estimate of its) pose (x, y, psi). The plant's sensor model, the batch core
+    and the controller node place contacts with this one formula.
+    """
+    x, y, psi = (float(v) for v in np.asarray(eta_i, dtype=float).reshape(3))
+    return [np.array([x + r * np.cos(psi + b), y + r * np.sin(psi + b)])
+            for _, r, b in readings]
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ full circle (a project simplification, docs/consensus.md). No ROS here.
 from __future__ import annotations
 
 import numpy as np
+from uuv_msgs_py.coordination import readings_to_world
 
 __all__ = ['RangeBearingSensor']
 
@@ -51,9 +52,4 @@ class RangeBearingSensor:
             out.append([(int(j), float(rng_m[i, j]), float(bearing[i, j])) for j in seen])
         return out
 
-    @staticmethod
-    def to_world(eta_i, readings) -> list[np.ndarray]:
-        """Return the world positions a vehicle at (its own estimate of) ``eta_i`` infers."""
-        x, y, psi = (float(v) for v in np.asarray(eta_i, dtype=float).reshape(3))
-        return [np.array([x + r * np.cos(psi + b), y + r * np.sin(psi + b)])
-                for _, r, b in readings]
+    to_world = staticmethod(readings_to_world)
