@@ -103,22 +103,26 @@ def batch_case(sc: Scenario) -> dict[str, Any]:
     return out
 
 
-def graph_case(scenario_file: Path, duration: float | None, out: Path,
-               extra: list[str]) -> dict[str, Any]:
-    """Run a scenario through the ROS graph (run_fleet.py) and evaluate its bag."""
+def run_and_analyze(scenario_file: Path, out: Path,
+                    extra: list[str] = ()) -> tuple[Any, float]:
+    """Run a scenario file through the ROS graph (run_fleet.py) into ``out``: (analysis, wall)."""
     from uuv_bringup.analysis.bag_analysis import analyze_bag
 
-    cmd = [*RUN_FLEET, '--scenario',
-           str(scenario_file), '--out', str(out), '--quiet', *extra]
-    if duration is not None:
-        cmd += ['--duration', str(duration)]
+    cmd = [*RUN_FLEET, '--scenario', str(scenario_file), '--out', str(out), '--quiet', *extra]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, env=ros_environment(set_domain=False), capture_output=True,
                           text=True)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f'run_fleet failed ({proc.returncode}): {proc.stderr.strip()}')
-    a = analyze_bag(out)
+    return analyze_bag(out), wall
+
+
+def graph_case(scenario_file: Path, duration: float | None, out: Path,
+               extra: list[str]) -> dict[str, Any]:
+    """Run a scenario through the ROS graph (run_fleet.py) and evaluate its bag."""
+    a, wall = run_and_analyze(scenario_file, out, [
+        *extra, *(['--duration', str(duration)] if duration is not None else [])])
     c = a.consensus
     if c is None:
         raise RuntimeError(f'{out}: no consensus data in the bag: {"; ".join(a.notes)}')

@@ -19,15 +19,12 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-import subprocess
 import tempfile
-import time
 
 import numpy as np
 from uuv_bringup.analysis import consensus_metrics as cm
-from uuv_bringup.experiments.path_results import CASES, measure, variant
-from uuv_bringup.launch.rosenv import ros_environment
-from uuv_bringup.paths import RUN_FLEET
+from uuv_bringup.experiments.consensus_results import run_and_analyze
+from uuv_bringup.experiments.path_results import CASES, measure, scored_pairs, variant
 
 __all__ = ['graph_measure', 'event_agreement', 'main']
 
@@ -36,33 +33,16 @@ FIGURES = ('worst_pair_from_60_m', 'rms_pair_from_60_m', 'broadcasts_per_vehicle
 """The figures printed for each core (path_results.measure's keys)."""
 
 
-def _pairs(sc) -> list:
-    """Return the pairs path_results.measure scores (its rule, repeated here)."""
-    comm = sc.communication
-    if sc.name == 'consensus_chain10' or comm.directed:
-        return cm.consecutive_pairs(sc.n_vehicles)
-    return cm.edge_pairs(comm)
-
-
 def graph_measure(sc, out: Path, t_from: float = 60.0) -> dict:
     """Run ``sc`` through the graph into ``out`` and return path_results.measure's figures."""
-    from uuv_bringup.analysis.bag_analysis import analyze_bag
-
     out.mkdir(parents=True, exist_ok=True)
     mission = out / f'{sc.name}.json'
     mission.write_text(json.dumps(sc.to_dict()))
     bag = out / 'run'
-    cmd = [*RUN_FLEET, '--scenario', str(mission), '--out', str(bag), '--quiet']
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=ros_environment(set_domain=False), capture_output=True,
-                          text=True)
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise RuntimeError(f'run_fleet failed ({proc.returncode}): {proc.stderr.strip()}')
-    a = analyze_bag(bag)
+    a, wall = run_and_analyze(mission, bag)
     c = a.consensus
     n = sc.n_vehicles
-    err = cm.pair_errors(c.eta, sc.offsets(), _pairs(sc))
+    err = cm.pair_errors(c.eta, sc.offsets(), scored_pairs(sc))
     late = c.t >= t_from
     bc = sum(v.size for v in c.broadcasts.values())
     co = a.metrics['coordination']

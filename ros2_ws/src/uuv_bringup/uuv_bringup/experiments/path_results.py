@@ -81,6 +81,14 @@ def variant(name: str, announced: bool | None = False, safety: bool = True,
     return Scenario.from_mapping(data)
 
 
+def scored_pairs(sc: Scenario) -> list:
+    """Return the pairs scored: consecutive along a chain or a directed graph, else the edges."""
+    comm = sc.communication
+    if sc.name == 'consensus_chain10' or comm.directed:
+        return cm.consecutive_pairs(sc.n_vehicles)
+    return cm.edge_pairs(comm)
+
+
 def measure(sc: Scenario, t_from: float = 60.0, figure: Path | None = None) -> dict:
     """
     Run ``sc`` on the batch core and return the figures (module docstring).
@@ -93,9 +101,7 @@ def measure(sc: Scenario, t_from: float = 60.0, figure: Path | None = None) -> d
     wall = time.perf_counter() - t0
     comm = sc.communication
     n = sc.n_vehicles
-    pairs = cm.edge_pairs(comm) if not comm.directed else cm.consecutive_pairs(n)
-    if sc.name == 'consensus_chain10' or comm.directed:
-        pairs = cm.consecutive_pairs(n)
+    pairs = scored_pairs(sc)
     err = cm.pair_errors(res.eta, sc.offsets(), pairs)
     late = res.t >= t_from
     per_pair = err[late].max(axis=0) if late.any() else np.zeros(len(pairs))
