@@ -97,22 +97,6 @@ def _machine_share(config, exclusive: bool):
             fcntl.flock(machine, fcntl.LOCK_UN)
 
 
-def pytest_collection_modifyitems(config, items):
-    """
-    Put the modules with exclusive tests first, and those tests first in their module.
-
-    The two workers then meet the exclusive tests at the start, so they wait for each other
-    once instead of each exclusive test idling the other worker somewhere in the run.
-    """
-    def module(item):
-        return item.nodeid.split('::')[0]
-
-    alone = {module(it) for it in items if it.get_closest_marker('exclusive') is not None}
-    order = {m: k for k, m in enumerate(dict.fromkeys(map(module, items)))}
-    items.sort(key=lambda it: (module(it) not in alone, order[module(it)],
-                               it.get_closest_marker('exclusive') is None))
-
-
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item, nextitem):
     """Run each test (set-up, call, tear-down) holding the machine: alone if marked exclusive."""
