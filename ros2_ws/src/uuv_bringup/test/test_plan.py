@@ -11,6 +11,7 @@ from pathlib import Path
 
 from conftest import REPO
 import pytest
+from uuv_bringup.cli import UsageError
 from uuv_bringup.launch import plan as P
 from uuv_bringup.launch.launcher import options_of, parse_args, settings_of
 from uuv_ft_controller.scenario import load_scenario
@@ -92,6 +93,28 @@ def test_compose_starts_one_process_for_every_controller():
     assert (c.name, c.args, c.namespace) == ('controllers', ('--composed',), None)
     assert c.params['vehicles'] == 3 and 'only' not in c.params
     assert c.params['slice_dir'] == '/nowhere/.run.x/slices'
+
+
+@pytest.mark.parametrize('n, argv, processes', [
+    (P.COMPOSE_FROM_VEHICLES - 1, [], P.COMPOSE_FROM_VEHICLES - 1),
+    (P.COMPOSE_FROM_VEHICLES, [], 1),
+    (10, [], 1),
+    (10, ['--separate'], 10),
+    (2, ['--compose'], 1),
+])
+def test_the_team_size_decides_composition_unless_told(n, argv, processes):
+    _, plan = _fleet(argv, PAPER.with_vehicles(n))
+    ctl = plan.of_role('controller')
+    assert len(ctl) == processes
+    if processes == 1 and n > 1:
+        assert ctl[0].args == ('--composed',) and ctl[0].params['vehicles'] == n
+    else:
+        assert [c.params['vehicle_index'] for c in ctl] == list(range(1, n + 1))
+
+
+def test_compose_and_separate_exclude_each_other():
+    with pytest.raises(UsageError, match='--separate: not allowed with argument --compose'):
+        parse_args(['--compose', '--separate'])
 
 
 def test_role_plant_starts_no_controller_but_writes_every_slice():

@@ -23,6 +23,7 @@ from uuv_bringup.bench import base_code
 from uuv_bringup.bench.common import fleet_cmd, MemorySampler, progress, Section
 from uuv_bringup.bench.pyspy import profile_graph
 from uuv_bringup.bench.wakeups import totals, WakeSampler
+from uuv_bringup.launch.plan import composed, COMPOSE_FROM_VEHICLES
 from uuv_bringup.paths import REPO
 
 _RTF = re.compile(r'progress t=([0-9.]+) of ([0-9.]+) s .*real-time factor ([0-9.naninf]+)')
@@ -81,17 +82,39 @@ def messages_per_sample(reports: Path) -> dict:
     return {key: round(v, 3) for key, v in sorted(out.items())}
 
 
+MODES = ('default', 'compose', 'separate')
+"""The launch modes a row runs: run_fleet.py's default (composed from
+uuv_bringup.launch.plan.COMPOSE_FROM_VEHICLES vehicles on), ``--compose``, ``--separate``."""
+
+
+def mode_args(mode: str, code: base_code.Code | None = None) -> list[str]:
+    """run_fleet.py's options of ``mode``; the base code (before --separate) separates anyway."""
+    if mode == 'separate' and code is not None and code.label == 'base':
+        return []
+    return {'default': [], 'compose': ['--compose'], 'separate': ['--separate']}[mode]
+
+
+def mode_label(n: int, mode: str) -> str:
+    """What the new code runs in ``mode`` with ``n`` vehicles, in words."""
+    if mode == 'default':
+        how = ('composed controllers (one process)' if composed(n, None)
+               else 'one process per controller')
+        return f'lockstep, default launch: {how}'
+    return 'lockstep, ' + ('composed controllers (one process)' if mode == 'compose'
+                           else 'one process per controller (--separate)')
+
+
 def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: float = 0.0,
               code: base_code.Code | None = None) -> dict:
     """
     One lockstep mission through run_fleet.py (recording on): RTF, peak memory, start-up time.
 
-    ``mode``: ``default`` (one process per controller) or ``compose``.
+    ``mode``: one of :data:`MODES`.
     ``profile_s`` > 0: py-spy the plant and uuv_1's controller that long once the mission runs.
     ``code``: whose code runs (its environment and folder); None: this process's.
     """
     out = workdir / f'graph_{n}_{mode}'
-    cmd = fleet_cmd(n, duration_s, out, ['--compose'] if mode == 'compose' else [])
+    cmd = fleet_cmd(n, duration_s, out, mode_args(mode, code))
     t0 = time.monotonic()
     proc = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -132,13 +155,10 @@ def run_graph(n: int, duration_s: float, mode: str, workdir: Path, profile_s: fl
         got = (got[0], round(exact, 3))
     row = {
         'vehicles': n,
-        'mode': 'lockstep, '
-        + (
-            'composed controllers (one process)'
-            if mode == 'compose'
-            else 'one process per controller'
-        ),
+        'mode': mode_label(n, mode),
         'compose': mode == 'compose',
+        'launch_mode': mode,
+        'composed': mode == 'compose' or (mode == 'default' and composed(n, None)),
         'executor': os.environ.get('UUV_EXECUTOR', 'events'),
         'rate_hz': 100,
         'simulated_s': duration_s,
@@ -278,6 +298,10 @@ def _wake_line(w: dict, n: int, rtf: float | None, st: dict | None = None) -> st
             f'vehicle) per sample, {busy} cores busy: ' + ', '.join(parts) + waits)
 
 
+def _mode(r: dict) -> str:
+    return r.get('launch_mode') or ('compose' if r['compose'] else 'default')
+
+
 def show(rows: list[dict]) -> None:
     """Print section 1: base and new side by side, and the wake-ups per sample."""
     print('\n1. ROS graph, lockstep, 100 Hz, recording on (run_fleet.py), base and new code '
@@ -304,7 +328,7 @@ def show(rows: list[dict]) -> None:
         if b:
             runs = ' '.join(fmt(x) for x in b['rtf_runs']) + ' | ' + runs
         print(
-            f'{r["vehicles"]:>3} {"compose" if r["compose"] else "default":<8} '
+            f'{r["vehicles"]:>3} {_mode(r):<8} '
             f'{r["simulated_s"]:>5g} {fmt(b.get("real_time_factor")) if b else "-":>9} '
             f'{fmt(r["real_time_factor"]):>8} {ratio:>6} '
             f'{r["peak_rss_mb"]:>11.0f} {r["peak_pss_mb"]:>11.0f} '
@@ -312,12 +336,16 @@ def show(rows: list[dict]) -> None:
         )
         if 'error' in r:
             print('    error: ' + r['error'].replace('\n', '\n    '))
+    if any(_mode(r) == 'default' and r.get('composed') for r in rows):
+        print(f'   default = run_fleet.py without a mode option: the new code composes the '
+              f'controllers from {COMPOSE_FROM_VEHICLES} vehicles on, the base never '
+              '(--mode separate: the new code one process per controller)')
     print('   wake-ups per sample (voluntary context switches of every thread, per node kind) and '
           'CPU, medians over the runs:')
     for r in rows:
         if not r.get('vehicles'):
             continue
-        tag = f'{r["vehicles"]:>3} {"compose" if r["compose"] else "default":<8}'
+        tag = f'{r["vehicles"]:>3} {_mode(r):<8}'
         if 'base' in r:
             b = r['base']
             line = _wake_line(b.get('wakeups_per_sample', {}), r['vehicles'],

@@ -62,10 +62,14 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    f'(default {base_code.DEFAULT_BASE}, main when issue 25 began; none: '
                    'the new code alone)')
     p.add_argument('--vehicles', type=int, nargs='+', metavar='N',
-                   help='graph: only these team sizes of the table (1, 3, 10, 30)')
-    p.add_argument('--mode', choices=('default', 'compose'), action='append',
-                   help='graph: only this mode (repeatable)')
+                   help='graph and real_time: only these team sizes of the table (graph 1, 3, '
+                   '10, 30; real_time 3, 10, 30 composed)')
+    p.add_argument('--mode', choices=graph.MODES, action='append',
+                   help='graph: only this mode (repeatable; default and compose unless named; '
+                   'separate: --separate, one process per controller)')
     p.add_argument('--reps', type=int, metavar='R', help='graph: runs of each code (default 3)')
+    p.add_argument('--rt-seconds', type=float, metavar='S',
+                   help="real_time: seconds of each run (default 300, issue 25's Done-when)")
     # A section's child processes (batch_core, dds) run this module with these.
     p.add_argument('--batch-worker', nargs=2, metavar=('N', 'S'), help=argparse.SUPPRESS)
     p.add_argument('--pong', action='store_true', help=argparse.SUPPRESS)
@@ -79,7 +83,7 @@ def _graph_settings(settings: dict, ns: argparse.Namespace) -> None:
     if ns.vehicles:
         settings['runs'] = [r for r in settings['runs'] if r[0] in ns.vehicles]
     if ns.mode:
-        settings['modes'] = tuple(m for m in settings['modes'] if m in ns.mode)
+        settings['modes'] = tuple(m for m in graph.MODES if m in ns.mode)
         settings.pop('only', None)
     if ns.reps:
         settings['reps'] = max(1, ns.reps)
@@ -99,6 +103,11 @@ def measure(ns: argparse.Namespace) -> dict:
             settings = dict(section.quick if ns.quick else section.full)
             if section.key == 'graph':
                 _graph_settings(settings, ns)
+            if section.key == 'real_time' and not ns.quick:
+                if ns.vehicles:
+                    settings['runs'] = [r for r in settings['runs'] if r[0] in ns.vehicles]
+                if ns.rt_seconds:
+                    settings['seconds'] = ns.rt_seconds
             res[section.key] = section.run(settings, work)
         if ns.profile:
             res['profile'] = graph.run_profiled(ns.quick, work)

@@ -45,6 +45,8 @@ def run_real_time(n: int, duration_s: float, workdir: Path, mode: str = 'default
             'response_ms': rep.get('controller_response_ms'),
             'acknowledged_share': None if not rep.get('samples') else round(
                 rep.get('acknowledged_vehicle_samples', 0) / (rep['samples'] * n), 4),
+            'late_share': None if not rep.get('samples') or rep.get('late_samples') is None
+            else round(rep['late_samples'] / rep['samples'], 6),
         }
     )
     if proc.returncode != 0 or row['worst_lag_s'] is None:
@@ -62,7 +64,7 @@ def show(rows: list[dict]) -> None:
     print(
         f'{"N":>3} {"mode":>8} {"sim s":>6} {"wall s":>7} {"worst lag ms":>12} '
         f'{"trend ms/min":>12} {"late":>6} {"resp p50":>8} {"p99 ms":>7} {"max ms":>7} '
-        f'{"acked":>6}'
+        f'{"acked":>6} {"late %":>7}'
     )
     fmt = lambda v, f: '-' if v is None else format(v, f)  # noqa: E731
     for r in rows:
@@ -78,7 +80,8 @@ def show(rows: list[dict]) -> None:
             f'{r["mission_wall_s"]:>7.1f} {1e3 * r["worst_lag_s"]:>12.1f} '
             f'{fmt(r.get("lag_trend_ms_per_min"), "12.2f")} {r["late_samples"]:>6d} '
             f'{fmt(resp.get("p50"), "8.2f")} {fmt(resp.get("p99"), "7.2f")} '
-            f'{fmt(resp.get("max"), "7.2f")} {fmt(r.get("acknowledged_share"), "6.3f")}'
+            f'{fmt(resp.get("max"), "7.2f")} {fmt(r.get("acknowledged_share"), "6.3f")} '
+            f'{fmt(None if r.get("late_share") is None else 100 * r["late_share"], "7.3f")}'
         )
     print(
         '   lag = wall time a sample was published minus its due time (mission start + k dt);'
@@ -86,7 +89,7 @@ def show(rows: list[dict]) -> None:
         '   trend = least-squares slope of the worst lag per 10 s window; resp = sample k '
         'published -> its acknowledgement received (--measure-response);\n'
         '   acked = share of vehicle-samples acknowledged (a controller behind the wall clock '
-        'skips to the newest sample)'
+        'skips to the newest sample); late % = late / samples'
     )
 
 
@@ -94,6 +97,7 @@ def run(cfg: dict, work: Path) -> list[dict]:
     """Run every (vehicles, simulated s, mode) of ``cfg['runs']``."""
     rows = []
     for n, dur, mode in cfg['runs']:
+        dur = cfg.get('seconds') or dur
         progress(f'real time N={n} {mode} {dur:g} s ...')
         rows.append(run_real_time(n, dur, work, mode))
     return rows
@@ -101,6 +105,7 @@ def run(cfg: dict, work: Path) -> list[dict]:
 
 SECTION = Section(
     'real_time', 'the graph in real time: lag, late samples, response', run, show,
-    # (vehicles, simulated s, mode): 30 vehicles composed over 5 min is issue 13's target.
-    full={'runs': [(3, 30.0, 'default'), (10, 30.0, 'default'), (30, 300.0, 'compose')]},
+    # (vehicles, simulated s, mode): issue 25's Done-when, 5 minutes each (issue 13's 30
+    # composed over 5 min among them); --rt-seconds S shortens them, --vehicles picks.
+    full={'runs': [(3, 300.0, 'default'), (10, 300.0, 'default'), (30, 300.0, 'compose')]},
     quick={'runs': [(3, 2.0, 'default')]})

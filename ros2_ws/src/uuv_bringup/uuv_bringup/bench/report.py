@@ -23,8 +23,13 @@ TARGETS = {
     'rtf_30_vehicles': ('>=', 1.0),
     'rt30_worst_lag_ms': ('<=', RT_LAG_TARGET_MS),
     'rt30_lag_trend_ms_per_min': ('<=', RT_TREND_TARGET_MS_PER_MIN),
-    'rt30_response_p99_ms': ('<', RT_RESPONSE_P99_TARGET_MS),
+    'rt30_response_p99_ms': ('<=', RT_RESPONSE_P99_TARGET_MS),
     'rt30_acknowledged_share': ('>=', 0.99),
+    'rt3_response_p99_ms': ('<=', 5.0),
+    'rt10_response_p99_ms': ('<=', RT_RESPONSE_P99_TARGET_MS),
+    'rt10_acknowledged_share': ('>=', 0.99),
+    'rt10_late_share': ('<=', 0.001),
+    'rt30_late_share': ('<=', 0.001),
     'batch_missions_per_min_one_core': ('>=', 1000.0),
     'peak_rss_3_vehicles_mb': ('<', 1024.0),
 }
@@ -65,6 +70,7 @@ def targets(res: dict) -> dict:
         add('rt30_response_p99_ms', resp.get('p99'), where + ', odometry published -> ack')
         add('rt30_acknowledged_share', r.get('acknowledged_share'),
             where + ', vehicle-samples a controller acknowledged (a late one skips)')
+    _issue25_real_time(res.get('real_time', []), add, vals)
     b = res.get('batch', {})
     if 'batch' in res:
         add(
@@ -101,6 +107,34 @@ def targets(res: dict) -> dict:
     return vals
 
 
+def _issue25_real_time(rows: list[dict], add, vals: dict) -> None:
+    """
+    Issue 25's real-time Done-when, per run (x1, --measure-response, 5 minutes, recording on).
+
+    10 vehicles and 30 composed: at most 0.1 % of samples late, response p99 <= 10 ms, >= 99 %
+    of vehicle-samples acknowledged, worst lag reported; 3 vehicles: response p99 <= 5 ms.
+    """
+    for r in rows:
+        n = r['vehicles']
+        if 'error' in r or n not in (3, 10, 30):
+            continue
+        where = f'--real-time x1, {n} vehicles, {r["mode"]}, {r["simulated_s"]:g} s'
+        resp = r.get('response_ms') or {}
+        if n == 3:
+            add('rt3_response_p99_ms', resp.get('p99'), where + ', odometry published -> ack')
+            continue
+        if n == 10:
+            add('rt10_response_p99_ms', resp.get('p99'), where + ', odometry published -> ack')
+            add('rt10_acknowledged_share', r.get('acknowledged_share'),
+                where + ', vehicle-samples acknowledged')
+        late = r.get('late_share')
+        add(f'rt{n}_late_share', late, where + ', samples more than one period late / samples')
+        lag = r.get('worst_lag_s')
+        vals[f'rt{n}_worst_lag_ms'] = vals.get(f'rt{n}_worst_lag_ms') or {
+            'target': 'reported', 'value': None if lag is None else round(1e3 * lag, 2),
+            'met': None, 'where': where}
+
+
 def print_table(res: dict, sections: tuple[Section, ...]) -> None:
     """Print the machine, each section measured (in the order of ``sections``), the targets."""
     m = res['machine']
@@ -121,6 +155,9 @@ def print_table(res: dict, sections: tuple[Section, ...]) -> None:
         print('\nTargets (reported, not asserted)')
     for k, v in res['targets'].items():
         met = {True: 'met', False: 'MISSED', None: 'not measured'}[v['met']]
+        if v['target'] == 'reported' and v['value'] is not None:
+            met = ''
+
         val = '-' if v['value'] is None else f'{v["value"]:g}'
         print(f'   {k:<38} {v["target"]:>9}  measured {val:>8}  {met:<8} ({v["where"]})')
     if res['quick'] and res['targets']:

@@ -104,10 +104,23 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         metavar='KEY=VALUE',
         help='override one controller gain, e.g. --gain L=5 or --gain trigger=time (repeatable)',
     )
-    p.add_argument(
+    who = p.add_mutually_exclusive_group()
+    who.add_argument(
         '--compose',
-        action='store_true',
-        help='run the N controller nodes in one process with one executor (faster on few cores)',
+        action='store_const',
+        const=True,
+        dest='compose',
+        help='run the N controller nodes in one process with one executor (the default from '
+        f'{launch_plan.COMPOSE_FROM_VEHICLES} vehicles on: about half the CPU per sample)',
+    )
+    who.add_argument(
+        '--separate',
+        action='store_const',
+        const=False,
+        dest='compose',
+        help='one process per controller node, whatever the team size (the default below '
+        f'{launch_plan.COMPOSE_FROM_VEHICLES} vehicles: a controller that dies or stalls takes '
+        'only its vehicle)',
     )
     p.add_argument(
         '--ack-timeout',
@@ -175,8 +188,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return ns
 
 
-ROLE_CONTROLLERS_ALLOWS = ('--role', '--only', '--join', '--join-timeout', '--compose', '--out',
-                           '--overwrite', '--quiet')
+ROLE_CONTROLLERS_ALLOWS = ('--role', '--only', '--join', '--join-timeout', '--compose',
+                           '--separate', '--out', '--overwrite', '--quiet')
 """The options of ``--role controllers``: the mission and its launch settings come from the
 plant host (/mission/config), so every other option belongs there."""
 
@@ -240,6 +253,14 @@ def resolve(ns: argparse.Namespace) -> tuple[Scenario, Path]:
         out = ns.out
     check_out(out, ns.overwrite)
     return sc, out
+
+
+def _how_composed(n: int, ns: argparse.Namespace) -> str:
+    if ns.role == 'plant':
+        return 'on other hosts'
+    how = 'composed' if launch_plan.composed(n, ns.compose) else 'one process each'
+    return how + (f' (by team size: composed from {launch_plan.COMPOSE_FROM_VEHICLES})'
+                  if ns.compose is None else '')
 
 
 def settings_of(ns: argparse.Namespace) -> LaunchSettings:
@@ -317,7 +338,7 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
     say(f'run_fleet: scenario {sc.name!r}, {sc.n_vehicles} vehicles, '
         f'{sc.mission_duration_s:.1f} s simulated, '
         f'{"lockstep" if settings.lockstep else f"real time x{ns.rate_factor:g}"}, '
-        f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, out {out}, run {sc.run.id}')
+        f'controllers {_how_composed(sc.n_vehicles, ns)}, ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, out {out}, run {sc.run.id}')
     with Supervisor(work, out, say) as sup:
         try:
             children = sup.start(plan, {'plant': _progress(ns.quiet),

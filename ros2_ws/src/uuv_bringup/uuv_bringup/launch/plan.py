@@ -24,8 +24,14 @@ __all__ = ['LaunchSettings', 'NodeSpec', 'LaunchPlan', 'FleetOptions', 'ViewOpti
            'fleet_plan', 'join_plan', 'joined_plan', 'controller_params', 'ROLES',
            'DEFAULT_ACK_TIMEOUT_S', 'DEFAULT_RECORDER_TIMEOUT_S', 'DEFAULT_READY_TIMEOUT_S',
            'START_MARGIN_S', 'IDLE_MARGIN_S',
-           'CONTROLLER_MODULE', 'RUN_FOLDERS']
+           'CONTROLLER_MODULE', 'RUN_FOLDERS', 'COMPOSE_FROM_VEHICLES', 'composed']
 
+COMPOSE_FROM_VEHICLES = 4
+"""Teams of this many vehicles or more run their controllers composed (one process, one node per
+vehicle) unless ``--separate``: measured in docs/speed.md (round four), a composed process
+costs about half the CPU per sample from 3 vehicles on; up to 3 (the paper's team, and what the
+fault and stall tests exercise) each controller keeps its own process, so one that dies or
+stalls takes only its vehicle with it."""
 DEFAULT_ACK_TIMEOUT_S = 5.0
 """The plant's silence timeout (s) before it declares a controller dead."""
 DEFAULT_RECORDER_TIMEOUT_S = 60.0
@@ -122,7 +128,9 @@ class FleetOptions:
     env: Mapping[str, str]
     controllers_here: bool = True
     """False: ``--role plant``, the controllers run on other hosts."""
-    compose: bool = False
+    compose: bool | None = None
+    """True: composed; False: one process per controller; None: by team size
+    (:func:`composed`)."""
     rate_factor: float = 1.0
     max_bag_size_mb: float = 0.0
     max_bag_duration_s: float = 0.0
@@ -154,12 +162,17 @@ def _slice_files(sc: Scenario, vehicles) -> dict[str, Any]:
             for i in vehicles}
 
 
-def _controllers(sc: Scenario, work: Path, env: Mapping[str, str], compose: bool,
+def composed(vehicles: int, compose: bool | None) -> bool:
+    """Whether ``vehicles`` controllers on one host run composed: as asked, else by team size."""
+    return vehicles >= COMPOSE_FROM_VEHICLES if compose is None else bool(compose)
+
+
+def _controllers(sc: Scenario, work: Path, env: Mapping[str, str], compose: bool | None,
                  only: tuple[int, ...] | None) -> tuple[NodeSpec, ...]:
     """Return the controller nodes: ``only`` None the whole fleet here, else a joined host's."""
     params = controller_params(sc, joined=only is not None)
     slices, reports = work / 'slices', work / 'reports'
-    if compose:
+    if composed(sc.n_vehicles if only is None else len(only), compose):
         extra = {} if only is None else {'only': ','.join(map(str, only))}
         return (NodeSpec('controllers', CONTROLLER_MODULE, 'controller', {
             **params, 'slice_dir': str(slices),
@@ -221,7 +234,7 @@ def join_plan(work: Path, env: Mapping[str, str], run_id: str | None,
         folders=RUN_FOLDERS)
 
 
-def joined_plan(sc: Scenario, only: tuple[int, ...], compose: bool, work: Path,
+def joined_plan(sc: Scenario, only: tuple[int, ...], compose: bool | None, work: Path,
                 env: Mapping[str, str]) -> LaunchPlan:
     """Return the plan of a controllers' host: the controllers of ``only`` and their slices."""
     files = {'scenario.json': sc.to_dict(), **_slice_files(sc, only)}
