@@ -57,6 +57,7 @@ from sensor_msgs.msg import TimeReference
 from uuv_msgs_py import cdr, names, qos
 from uuv_msgs_py.contacts import scanned
 from uuv_msgs_py.mission import load_mission, Mission, MissionError
+from uuv_node_runtime.gcwatch import GcWatch
 from uuv_node_runtime.lifecycle import (
     declare_parameters,
     emit,
@@ -221,6 +222,7 @@ class PlantNode(Node):
         self.failure = ''  # the one-line cause of a failure exit
         self.wall0: float | None = None  # wall clock at the mission start
         self.wall_last = 0.0  # wall clock at the last sample published
+        self.gc_watch = GcWatch()  # the collector's pauses over the mission (real-time lag)
 
     def _create_vehicle_endpoints(self, sc) -> None:
         """Create each vehicle's publishers and its wrench and sync subscriptions."""
@@ -426,6 +428,7 @@ class PlantNode(Node):
             'unacknowledged_at_end': self.unacknowledged,
             'foreign': None if self.foreign is None else self.foreign.to_dict(),
             'recorder_flow': self.flow.report(),
+            'gc_pauses': self.gc_watch.summary(),
         }
         if self.channel is not None:
             rep['channel'] = self.channel.report()
@@ -473,6 +476,7 @@ def wait_ready(node: PlantNode, ex: Executor) -> bool:
         for j in range(node.n)}
     node.wall0 = time.monotonic()
     node.last_heard = [node.wall0] * node.n
+    node.gc_watch.start()
     return True
 
 

@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+import re
 import shutil
 import subprocess
 
 from uuv_bringup.bench.common import fleet_cmd, progress, Section
+from uuv_bringup.bench.graph import mode_args
+from uuv_bringup.bench.wakeups import totals, WakeSampler
+from uuv_bringup.launch.plan import composed
 from uuv_bringup.paths import REPO
+
+
+_PROGRESS = re.compile(r'progress t=([0-9.]+) of ([0-9.]+) s')
 
 
 def run_real_time(n: int, duration_s: float, workdir: Path, mode: str = 'default') -> dict:
@@ -20,12 +27,27 @@ def run_real_time(n: int, duration_s: float, workdir: Path, mode: str = 'default
     message per vehicle and sample, so the run carries that load too).
     """
     out = workdir / f'real_time_{n}_{mode}'
-    extra = ['--real-time', '--measure-response', '--quiet']
-    cmd = fleet_cmd(n, duration_s, out, extra + (['--compose'] if mode == 'compose' else []))
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
+    extra = ['--real-time', '--measure-response']
+    cmd = fleet_cmd(n, duration_s, out, extra + mode_args(mode))
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            cwd=REPO)
+    wakes = WakeSampler(proc.pid)
+    wakes.start()
+    lines: list[str] = []
+    for line in proc.stdout:  # the progress lines; the first sample starts the readings
+        if 'progress' not in line:
+            lines.append(line.rstrip())
+        if 'mission started' in line:
+            wakes.begin()
+        done = _PROGRESS.search(line)
+        if done and float(done.group(1)) >= float(done.group(2)):
+            wakes.stop()
+    proc.wait()
+    wakes.stop()
     row = {
         'vehicles': n,
         'mode': mode,
+        'composed': mode == 'compose' or (mode == 'default' and composed(n, None)),
         'simulated_s': duration_s,
         'exit_status': proc.returncode,
         'rate_factor': 1.0,
@@ -45,12 +67,16 @@ def run_real_time(n: int, duration_s: float, workdir: Path, mode: str = 'default
             'response_ms': rep.get('controller_response_ms'),
             'acknowledged_share': None if not rep.get('samples') else round(
                 rep.get('acknowledged_vehicle_samples', 0) / (rep['samples'] * n), 4),
+            'gc_pauses': rep.get('gc_pauses'),
             'late_share': None if not rep.get('samples') or rep.get('late_samples') is None
             else round(rep['late_samples'] / rep['samples'], 6),
         }
     )
+    # CPU, wake-ups and run-queue wait per sample: the samples per wall s of the mission.
+    rate = (row['samples'] / row['mission_wall_s']) / 100.0 if row.get('mission_wall_s') else None
+    row['wakeups_per_sample'] = wakes.per_sample(rate)
     if proc.returncode != 0 or row['worst_lag_s'] is None:
-        row['error'] = ' | '.join(proc.stderr.strip().splitlines()[-3:])
+        row['error'] = ' | '.join([ln for ln in lines if ln.strip()][-3:])
     shutil.rmtree(out, ignore_errors=True)
     return row
 
@@ -83,14 +109,37 @@ def show(rows: list[dict]) -> None:
             f'{fmt(resp.get("max"), "7.2f")} {fmt(r.get("acknowledged_share"), "6.3f")} '
             f'{fmt(None if r.get("late_share") is None else 100 * r["late_share"], "7.3f")}'
         )
+    for r in rows:
+        line = _cost_line(r)
+        if line:
+            print(f'   {r["vehicles"]:>3} {r.get("mode", "default"):<8} {line}')
     print(
         '   lag = wall time a sample was published minus its due time (mission start + k dt);'
         ' late = more than one period (10 ms) late;\n'
         '   trend = least-squares slope of the worst lag per 10 s window; resp = sample k '
         'published -> its acknowledgement received (--measure-response);\n'
         '   acked = share of vehicle-samples acknowledged (a controller behind the wall clock '
-        'skips to the newest sample); late % = late / samples'
+        'skips to the newest sample); late % = late / samples;\n'
+        '   per sample: every thread of the graph from the first sample to the last (/proc: CPU, '
+        'time runnable but waiting for a core, wake-ups)'
     )
+
+
+def _cost_line(r: dict) -> str:
+    """CPU and run-queue wait per sample per node kind, and the plant's collector pauses."""
+    w = r.get('wakeups_per_sample') or {}
+    if not w:
+        return ''
+    t = totals(w)
+    kinds = ', '.join(f'{k} {v["cpu_us"]:.0f}/{v["wait_us"]:.0f}'
+                      for k, v in sorted(w.items(), key=lambda kv: -kv[1]['cpu_us'])
+                      if v['cpu_us'] >= 1.0)
+    gc = r.get('gc_pauses') or {}
+    gc_txt = '' if not gc else (f'; plant gc {sum(gc["collections"])} collections, longest '
+                                f'{max(gc["longest_ms"]):g} ms, sum {gc["total_ms"]:g} ms')
+    return (f'per sample {t["cpu_us"]:.0f} us CPU ({t["cpu_us"] * 1e-4:.2f} cores), '
+            f'{t["wait_us"]:.0f} us runnable waiting for a core, {t["wakeups"]:.0f} wake-ups; '
+            f'CPU/wait us: {kinds}{gc_txt}')
 
 
 def run(cfg: dict, work: Path) -> list[dict]:
