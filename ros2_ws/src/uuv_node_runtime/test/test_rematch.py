@@ -9,6 +9,7 @@ again (``total_count`` 2), and the backstop, which knows publishers by GID, says
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -44,6 +45,16 @@ def test_the_profile_sets_the_lease(tmp_path):
     with pytest.raises(ValueError, match=dds_profile.LEASE_ENV):
         dds_profile.apply({dds_profile.LEASE_ENV: 'nan'})
     assert dds_profile.lease_for(60.0, 5.0) > 60.0
+
+
+def test_the_shared_memory_segment_setting(tmp_path):
+    path = dds_profile.apply({dds_profile.LEASE_ENV: '2', dds_profile.SHM_ENV: '8'})
+    text = Path(path).read_text()
+    assert '<segment_size>8388608</segment_size>' in text
+    assert '<useBuiltinTransports>false</useBuiltinTransports>' in text and 'UDPv4' in text
+    assert 'segment_size' not in Path(dds_profile.apply({dds_profile.LEASE_ENV: '2'})).read_text()
+    with pytest.raises(ValueError, match=dds_profile.SHM_ENV):
+        dds_profile.apply({dds_profile.SHM_ENV: '0.1'})
 
 
 def test_a_rematched_publisher_is_not_a_second_one(worker_domain, monkeypatch):

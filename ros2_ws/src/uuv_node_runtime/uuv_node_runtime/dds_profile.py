@@ -16,6 +16,12 @@ Test setting: ``UUV_DDS_HEARTBEAT_S`` (:data:`HEARTBEAT_ENV`) adds a default wri
 that heartbeat period. Fast DDS's readers acknowledge at the writers' heartbeat (3 s by
 default), so the end of a run waits about 2.7 s for the last acknowledgements; the suite sets
 0.05 s where that wait is not what is under test. Unset in production.
+
+Measurement setting: ``UUV_DDS_SHM_MB`` (:data:`SHM_ENV`) replaces the built-in transports by a
+shared-memory one with a segment of that many MB (Fast DDS's default is 0.5 MB per process;
+at 10 vehicles the recorder's 100-sample window holds about 0.8 MB) and UDPv4; with
+``UUV_DDS_HEARTBEAT_S`` it bounds the repair of a lost delivery (docs/speed.md, round four,
+says what they measured). Unset in production.
 """
 
 from __future__ import annotations
@@ -25,13 +31,15 @@ import os
 from pathlib import Path
 import tempfile
 
-__all__ = ['LEASE_ENV', 'HEARTBEAT_ENV', 'PROFILE_ENVS', 'DEFAULT_LEASE_S', 'lease_for',
+__all__ = ['LEASE_ENV', 'HEARTBEAT_ENV', 'SHM_ENV', 'PROFILE_ENVS', 'DEFAULT_LEASE_S', 'lease_for',
            'profile_xml', 'apply']
 
 LEASE_ENV = 'UUV_DDS_LEASE_S'
 """Wall seconds of the participant lease (a positive number)."""
 HEARTBEAT_ENV = 'UUV_DDS_HEARTBEAT_S'
 """Test setting: the writers' heartbeat period (wall s; unset: Fast DDS's 3 s)."""
+SHM_ENV = 'UUV_DDS_SHM_MB'
+"""Measurement setting: the shared-memory segment per process (MB; unset: Fast DDS's)."""
 PROFILE_ENVS = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 """The variable Fast DDS 2.14 reads its XML profiles from (first; measured: 2.14.5 ignores the
 second, which Fast DDS 3 reads), and both as a user's own profile left alone."""
@@ -51,13 +59,37 @@ def _duration(s: float) -> str:
     return f'<sec>{int(s)}</sec><nanosec>{int(round((s % 1.0) * 1e9))}</nanosec>'
 
 
-def profile_xml(lease_s: float, heartbeat_s: float | None = None) -> str:
+def _transports(shm_mb: float | None) -> tuple[str, str]:
+    """The transport descriptors and the participant's use of them (empty: the built-in)."""
+    if shm_mb is None:
+        return '', ''
+    size = int(shm_mb * 1024 * 1024)
+    return f"""
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>uuv_shm</transport_id>
+      <type>SHM</type>
+      <segment_size>{size}</segment_size>
+    </transport_descriptor>
+    <transport_descriptor>
+      <transport_id>uuv_udp</transport_id>
+      <type>UDPv4</type>
+    </transport_descriptor>
+  </transport_descriptors>""", """
+      <userTransports><transport_id>uuv_shm</transport_id><transport_id>uuv_udp</transport_id>
+      </userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>"""
+
+
+def profile_xml(lease_s: float, heartbeat_s: float | None = None,
+                shm_mb: float | None = None) -> str:
     """
     Return the XML of the default profiles.
 
-    A participant lease of ``lease_s`` seconds and, given ``heartbeat_s``, a writer heartbeat
-    period of that many seconds.
+    A participant lease of ``lease_s`` seconds; given ``heartbeat_s``, a writer heartbeat
+    period of that many seconds; given ``shm_mb``, a shared-memory segment of that many MB.
     """
+    descriptors, use = _transports(shm_mb)
     sec = max(1, int(math.ceil(lease_s)))
     # Announce a few times per lease, at most every 3 s (Fast DDS's default announcement).
     announce = min(3.0, sec / 4.0)
@@ -68,9 +100,9 @@ def profile_xml(lease_s: float, heartbeat_s: float | None = None) -> str:
   </publisher>"""
     return f"""<?xml version="1.0" encoding="UTF-8" ?>
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-<profiles>
+<profiles>{descriptors}
   <participant profile_name="uuv_fleet_participant" is_default_profile="true">
-    <rtps>
+    <rtps>{use}
       <builtin>
         <discovery_config>
           <leaseDuration><sec>{sec}</sec><nanosec>0</nanosec></leaseDuration>
@@ -109,8 +141,17 @@ def apply(environ=None) -> str | None:
     if heartbeat is not None and not (math.isfinite(heartbeat) and 0.001 <= heartbeat <= 10.0):
         raise ValueError(f'{HEARTBEAT_ENV} = {raw_hb[:40]!r}: allowed a number of seconds in '
                          '[0.001, 10] (or unset)')
-    text = profile_xml(lease, heartbeat)
+    raw_shm = env.get(SHM_ENV, '')
+    try:
+        shm = float(raw_shm) if raw_shm else None
+    except ValueError:
+        shm = math.nan
+    if shm is not None and not (math.isfinite(shm) and 0.5 <= shm <= 1024.0):
+        raise ValueError(f'{SHM_ENV} = {raw_shm[:40]!r}: allowed a number of MB in [0.5, 1024] '
+                         '(or unset)')
+    text = profile_xml(lease, heartbeat, shm)
     tag = '' if heartbeat is None else f'_hb{int(round(heartbeat * 1e3))}ms'
+    tag += '' if shm is None else f'_shm{int(round(shm * 1024))}k'
     path = Path(tempfile.gettempdir()) / f'uuv_fastdds_lease_{int(math.ceil(lease))}s{tag}.xml'
     if not (path.is_file() and path.read_text() == text):
         tmp = path.with_name(f'.{path.name}.{os.getpid()}')
