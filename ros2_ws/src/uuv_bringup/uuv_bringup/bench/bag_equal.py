@@ -22,6 +22,7 @@ import tempfile
 
 from uuv_bringup.bench import base_code
 from uuv_bringup.bench.common import fleet_cmd
+from uuv_bringup.launch.plan import composed, COMPOSE_FROM_VEHICLES
 
 _RUN_ID = re.compile(r'"id": "[0-9]{8}-[0-9]{6}-[0-9a-f]+"')
 _COMMIT = re.compile(r'"git_commit": "[^"]*"')
@@ -100,7 +101,9 @@ def main(argv: list[str] | None = None) -> int:
                 same, lines = compare(*bags)
             finally:
                 base_code.remove(base)
-        mode = 'composed' if ns.compose else 'one process per controller'
+        mode = ('composed' if ns.compose else 'one process per controller' if not composed(
+            ns.vehicles, None) else 'the base one process per controller, the new composed '
+            f'(its default from {COMPOSE_FROM_VEHICLES} vehicles)')
         print(f'lockstep, {ns.vehicles} vehicles, {ns.duration:g} s, {mode}: base {base.commit} '
               'against the new code')
     print('\n'.join(lines))
