@@ -60,7 +60,7 @@ def _duration(s: float) -> str:
 
 
 def _transports(shm_mb: float | None) -> tuple[str, str]:
-    """The transport descriptors and the participant's use of them (empty: the built-in)."""
+    """Return the transport descriptors and the participant's use of them (empty: built-in)."""
     if shm_mb is None:
         return '', ''
     size = int(shm_mb * 1024 * 1024)

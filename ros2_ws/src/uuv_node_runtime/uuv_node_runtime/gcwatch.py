@@ -42,7 +42,7 @@ class GcWatch:
             gc.callbacks.remove(self._on_gc)
 
     def summary(self) -> dict:
-        """Collections per generation, the longest per generation (ms) and the sum (ms)."""
+        """Return the collections and the longest pause (ms) per generation, and their sum (ms)."""
         return {'collections': list(self.count),
                 'longest_ms': [round(1e3 * s, 3) for s in self.longest_s],
                 'total_ms': round(1e3 * self.total_s, 3)}

@@ -22,7 +22,7 @@ import tempfile
 
 from uuv_bringup.bench import base_code
 from uuv_bringup.bench.common import fleet_cmd
-from uuv_bringup.launch.plan import composed, COMPOSE_FROM_VEHICLES
+from uuv_bringup.launch.plan import COMPOSE_FROM_VEHICLES, composed
 
 _RUN_ID = re.compile(r'"id": "[0-9]{8}-[0-9]{6}-[0-9a-f]+"')
 _COMMIT = re.compile(r'"git_commit": "[^"]*"')

@@ -23,7 +23,7 @@ from uuv_bringup.bench import base_code
 from uuv_bringup.bench.common import fleet_cmd, MemorySampler, progress, Section
 from uuv_bringup.bench.pyspy import profile_graph
 from uuv_bringup.bench.wakeups import totals, WakeSampler
-from uuv_bringup.launch.plan import composed, COMPOSE_FROM_VEHICLES
+from uuv_bringup.launch.plan import COMPOSE_FROM_VEHICLES, composed
 from uuv_bringup.paths import REPO
 
 _RTF = re.compile(r'progress t=([0-9.]+) of ([0-9.]+) s .*real-time factor ([0-9.naninf]+)')
@@ -95,7 +95,7 @@ def mode_args(mode: str, code: base_code.Code | None = None) -> list[str]:
 
 
 def mode_label(n: int, mode: str) -> str:
-    """What the new code runs in ``mode`` with ``n`` vehicles, in words."""
+    """Return what the new code runs in ``mode`` with ``n`` vehicles, in words."""
     if mode == 'default':
         how = ('composed controllers (one process)' if composed(n, None)
                else 'one process per controller')

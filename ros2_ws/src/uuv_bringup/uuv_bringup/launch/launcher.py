@@ -62,6 +62,28 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+def _add_process_options(p: argparse.ArgumentParser) -> None:
+    """Add ``--compose`` and ``--separate`` (dest ``compose``: True, False, None by team size)."""
+    who = p.add_mutually_exclusive_group()
+    who.add_argument(
+        '--compose',
+        action='store_const',
+        const=True,
+        dest='compose',
+        help='run the N controller nodes in one process with one executor (the default from '
+        f'{launch_plan.COMPOSE_FROM_VEHICLES} vehicles on: about half the CPU per sample)',
+    )
+    who.add_argument(
+        '--separate',
+        action='store_const',
+        const=False,
+        dest='compose',
+        help='one process per controller node, whatever the team size (the default below '
+        f'{launch_plan.COMPOSE_FROM_VEHICLES} vehicles: a controller that dies or stalls takes '
+        'only its vehicle)',
+    )
+
+
 def parse_args(argv: list[str]) -> argparse.Namespace:
     p = _Parser(prog='run_fleet.py', description='Run the UUV fleet graph and record a bag.')
     p.add_argument(
@@ -104,24 +126,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         metavar='KEY=VALUE',
         help='override one controller gain, e.g. --gain L=5 or --gain trigger=time (repeatable)',
     )
-    who = p.add_mutually_exclusive_group()
-    who.add_argument(
-        '--compose',
-        action='store_const',
-        const=True,
-        dest='compose',
-        help='run the N controller nodes in one process with one executor (the default from '
-        f'{launch_plan.COMPOSE_FROM_VEHICLES} vehicles on: about half the CPU per sample)',
-    )
-    who.add_argument(
-        '--separate',
-        action='store_const',
-        const=False,
-        dest='compose',
-        help='one process per controller node, whatever the team size (the default below '
-        f'{launch_plan.COMPOSE_FROM_VEHICLES} vehicles: a controller that dies or stalls takes '
-        'only its vehicle)',
-    )
+    _add_process_options(p)
     p.add_argument(
         '--ack-timeout',
         type=_positive_float,
@@ -338,7 +343,8 @@ def run(sc: Scenario, out: Path, ns: argparse.Namespace, domain: int | None = No
     say(f'run_fleet: scenario {sc.name!r}, {sc.n_vehicles} vehicles, '
         f'{sc.mission_duration_s:.1f} s simulated, '
         f'{"lockstep" if settings.lockstep else f"real time x{ns.rate_factor:g}"}, '
-        f'controllers {_how_composed(sc.n_vehicles, ns)}, ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, out {out}, run {sc.run.id}')
+        f'controllers {_how_composed(sc.n_vehicles, ns)}, '
+        f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, out {out}, run {sc.run.id}')
     with Supervisor(work, out, say) as sup:
         try:
             children = sup.start(plan, {'plant': _progress(ns.quiet),
