@@ -118,7 +118,8 @@ def _issue25_real_time(rows: list[dict], add, vals: dict) -> None:
         n = r['vehicles']
         if 'error' in r or n not in (3, 10, 30):
             continue
-        where = f'--real-time x1, {n} vehicles, {r["mode"]}, {r["simulated_s"]:g} s'
+        how = r['mode'] + (' (composed)' if r['mode'] == 'default' and r.get('composed') else '')
+        where = f'--real-time x1, {n} vehicles, {how}, {r["simulated_s"]:g} s'
         resp = r.get('response_ms') or {}
         if n == 3:
             add('rt3_response_p99_ms', resp.get('p99'), where + ', odometry published -> ack')
