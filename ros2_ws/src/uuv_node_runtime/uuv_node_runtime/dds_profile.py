@@ -20,8 +20,8 @@ default), so the end of a run waits about 2.7 s for the last acknowledgements; t
 Measurement setting: ``UUV_DDS_SHM_MB`` (:data:`SHM_ENV`) replaces the built-in transports by a
 shared-memory one with a segment of that many MB (Fast DDS's default is 0.5 MB per process;
 at 10 vehicles the recorder's 100-sample window holds about 0.8 MB) and UDPv4; with
-``UUV_DDS_HEARTBEAT_S`` it bounds the repair of a lost delivery (docs/speed.md, round four,
-says what they measured). Unset in production.
+``UUV_DDS_HEARTBEAT_S`` it is meant to bound the repair of a delivery lost to a full segment
+(docs/speed.md, round four, says what they measured). Unset in production.
 """
 
 from __future__ import annotations
