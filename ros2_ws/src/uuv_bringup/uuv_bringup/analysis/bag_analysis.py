@@ -262,7 +262,7 @@ def _load_consensus(raw: RawBag, sc: Scenario, vehicles: dict[str, VehicleSeries
     comm = sc.communication
     summary = consensus_metrics.consensus_summary(
         t, eta, sc.offsets(), comm, eta_d, broadcasts, outcomes, comm.channel, tolerance,
-        min(consensus_metrics.DEFAULT_T_FROM_S, float(t[-1]) / 2))
+        min(consensus_metrics.DEFAULT_T_FROM_S, float(t[-1]) / 2), reference=ref)
     return ConsensusData(t, eta, eta_d, sc.offsets(), broadcasts, outcomes, summary)
 
 

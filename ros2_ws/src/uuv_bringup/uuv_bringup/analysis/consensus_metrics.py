@@ -11,6 +11,7 @@ figures are in :mod:`uuv_bringup.analysis.figures`.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any, Mapping, NamedTuple, Sequence
 
 import numpy as np
@@ -29,6 +30,10 @@ __all__ = [
     'consecutive_pairs',
     'edge_pairs',
     'all_pairs',
+    'formation_pairs',
+    'formation_pairs_rule',
+    'AlongPathLag',
+    'along_path_lag',
     'MinDistance',
     'time_average_age',
     'min_distance',
@@ -150,6 +155,80 @@ def all_pairs(n: int) -> list[tuple[int, int]]:
 def edge_pairs(comm: CommSpec) -> list[tuple[int, int]]:
     """Return the communication graph's distinct undirected edges (i, j), i < j, sorted."""
     return sorted({(min(a, b), max(a, b)) for a, b, _ in comm.edges if a != b})
+
+
+def formation_pairs(comm: CommSpec) -> list[tuple[int, int]]:
+    """
+    Return the pairs the formation error is scored on (issue 24's acceptance).
+
+    A directed graph (a chain, a star): the consecutive slots (i, i + 1); an undirected one:
+    its edges (:func:`edge_pairs`). The formation error of a pair is :func:`pair_errors`.
+    """
+    n = comm.n_vehicles
+    return consecutive_pairs(n) if comm.directed else edge_pairs(comm)
+
+
+def formation_pairs_rule(comm: CommSpec) -> str:
+    """Say in words which pairs :func:`formation_pairs` takes for ``comm``."""
+    return ('consecutive pairs (i, i+1)' if comm.directed
+            else "the communication graph's edges")
+
+
+class AlongPathLag(NamedTuple):
+    """Where along the path the vehicles are, against the nominal timing."""
+
+    lag_s: np.ndarray
+    """(K,) the team's lag: the median over the vehicles of ``vehicle_lag_s`` (s, > 0 behind)."""
+    lag_m: np.ndarray
+    """(K,) the same along the path: ``lag_s`` times the path speed there (m)."""
+    vehicle_lag_s: np.ndarray
+    """(K, N) t - s_i: how far behind the nominal time t the slot of vehicle i fits best (s)."""
+    vehicle_lag_m: np.ndarray
+    """(K, N) the same along the path (m)."""
+
+
+def along_path_lag(t: np.ndarray, eta: np.ndarray, offsets: np.ndarray, reference,
+                   frame: str = 'world', iterations: int = 5, h: float = 0.05) -> AlongPathLag:
+    """
+    Return the :class:`AlongPathLag` of the vehicles ``eta`` (K, N, 3) behind ``reference``.
+
+    ``reference.evaluate(s) -> (eta_d, eta_d_dot)`` is the nominal-time path. For vehicle i
+    and sample k, the path time s where its slot p_d(s) + R(psi_d(s)) d_i comes closest to
+    it: Gauss-Newton steps on s from s = t_k (the slope by a central difference of ``h``
+    s). The team's lag is the median over the vehicles, so one vehicle left behind does not
+    move it. A leader that slows down makes the lag grow with no pair error at all: the lag
+    is where the team is along the path, not its formation.
+    """
+    _check_frame(frame)
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(eta, dtype=float)[:, :, :2]
+    k, n = p.shape[:2]
+    d = np.asarray(offsets, dtype=float)
+
+    def slots(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return each vehicle's slot at path times s (K, N) and the path speed there."""
+        eta_d, eta_d_dot = reference.evaluate(s.ravel())  # row k n + i
+        off = np.tile(d[:, :2], (k, 1))
+        if frame == 'heading':  # R(psi_d(s_ki)) d_i
+            c, si = np.cos(eta_d[:, 2]), np.sin(eta_d[:, 2])
+            off = np.stack([c * off[:, 0] - si * off[:, 1], si * off[:, 0] + c * off[:, 1]], 1)
+        pos = (eta_d[:, :2] + off).reshape(k, n, 2)
+        return pos, np.linalg.norm(eta_d_dot[:, :2], axis=1).reshape(k, n)
+
+    s = np.repeat(t[:, None], n, axis=1)
+    for _ in range(iterations):
+        c = slots(s)[0]
+        dc = (slots(s + h)[0] - slots(s - h)[0]) / (2.0 * h)
+        norm2 = np.sum(dc * dc, axis=-1)
+        step = np.sum((p - c) * dc, axis=-1) / np.maximum(norm2, 1e-12)
+        s = s + np.clip(np.where(norm2 > 1e-12, step, 0.0), -60.0, 60.0)
+    speed = slots(s)[1]
+    lag_s = t[:, None] - s
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', RuntimeWarning)  # a sample with every vehicle NaN
+        team = np.nanmedian(lag_s, axis=1)
+        team_m = np.nanmedian(lag_s * speed, axis=1)
+    return AlongPathLag(team, team_m, lag_s, lag_s * speed)
 
 
 class MinDistance(NamedTuple):
@@ -388,6 +467,37 @@ def _pair_key(p: tuple[int, int]) -> str:
     return f'{p[0]}-{p[1]}'
 
 
+def _formation_fleet(t, pe, pairs, comm, tolerance, t_from) -> dict[str, Any]:
+    """Return the fleet's formation-error keys of :func:`consensus_summary`."""
+    out: dict[str, Any] = {'formation_pairs': formation_pairs_rule(comm),
+                           'rms_formation_error_m': None, 'max_formation_error_m': None,
+                           'formation_worst_pair': None, 'formation_worst_t_s': None,
+                           'formation_settling_time_s': None}
+    if pe is None or not pairs or not t.size:
+        return out
+    worst = np.max(pe, axis=1)
+    out['formation_settling_time_s'] = settling_time(t, worst, tolerance)
+    late = t >= t_from
+    if not late.any():
+        return out
+    out['rms_formation_error_m'], out['max_formation_error_m'] = _window(t, worst, t_from)
+    k, q = np.unravel_index(int(np.argmax(pe[late])), pe[late].shape)
+    out['formation_worst_pair'] = _pair_key(pairs[q])
+    out['formation_worst_t_s'] = float(t[late][k])
+    return out
+
+
+def _lag_fleet(t, eta, offsets, reference, frame, t_from) -> dict[str, Any]:
+    """Return the fleet's along-path lag keys of :func:`consensus_summary` (None: no path)."""
+    keys = ('along_path_lag_final_m', 'along_path_lag_final_s', 'along_path_lag_max_m')
+    if reference is None or not t.size:
+        return dict.fromkeys(keys)
+    lag = along_path_lag(t, eta, offsets, reference, frame)
+    late = np.abs(lag.lag_m[t >= t_from])
+    return dict(zip(keys, (_float(lag.lag_m[-1]), _float(lag.lag_s[-1]),
+                           _float(late.max()) if late.size else None)))
+
+
 def consensus_summary(
     t: np.ndarray,
     eta: np.ndarray,
@@ -399,9 +509,21 @@ def consensus_summary(
     channel: ChannelSpec | None = None,
     tolerance: float = DEFAULT_TOLERANCE_M,
     t_from: float = DEFAULT_T_FROM_S,
+    reference=None,
 ) -> dict[str, Any]:
     """
     Return the run's metrics: ``{tolerance_m, t_from_s, formation_frame, vehicles, fleet}``.
+
+    The formation error first: ``fleet.formation_pairs`` (:func:`formation_pairs_rule`),
+    over [t_from, end] the worst of those pairs' :func:`pair_errors` at each sample
+    (``rms_formation_error_m``), their largest (``max_formation_error_m``, the pair
+    ``formation_worst_pair`` 'i-j' at ``formation_worst_t_s``), the settling of the worst
+    (``formation_settling_time_s``); per vehicle ``rms_formation_error_m``,
+    ``max_formation_error_m`` over its formation pairs. The slot errors below are against
+    the nominal timing ``eta_d``: a leader's pace change shows there as the team's lag. With
+    ``reference`` (``evaluate(s)``, the nominal-time path) the fleet also has that lag
+    (:func:`along_path_lag`): ``along_path_lag_final_m``, ``..._final_s``, and the largest
+    ``|lag|`` over [t_from, end], ``along_path_lag_max_m`` (None without a reference).
 
     ``vehicles.uuv_<i>``: ``settling_time_s`` of the slot error (:func:`slot_error`, m) at
     ``tolerance`` (m) (:func:`uuv_bringup.analysis.metrics.settling_time`; None if never),
@@ -432,6 +554,8 @@ def consensus_summary(
     pe_all = pair_errors(eta, offsets, all_pairs(n), eta_d, frame)
     edges = edge_pairs(comm)
     pe_nbr = pair_errors(eta, offsets, edges, eta_d, frame) if edges else None
+    fpairs = formation_pairs(comm)
+    pe_form = pair_errors(eta, offsets, fpairs, eta_d, frame) if fpairs else None
     md = min_distance(eta, t)
     duration = float(t[-1]) if t.size else 0.0
     ch = channel_metrics(outcomes, broadcasts, duration, n, channel, comm)
@@ -440,7 +564,10 @@ def consensus_summary(
         rms_e, max_e = _window(t, se[:, i - 1], t_from)
         rms_p, max_p = _worst_pair_window(t, pe, cons, i, t_from)
         rms_n, max_n = _worst_pair_window(t, pe_nbr, edges, i, t_from)
+        rms_f, max_f = _worst_pair_window(t, pe_form, fpairs, i, t_from)
         vehicles[vehicle_name(i)] = {
+            'rms_formation_error_m': rms_f,
+            'max_formation_error_m': max_f,
             'settling_time_s': settling_time(t, se[:, i - 1], tolerance),
             'rms_neighbour_error_m': rms_n,
             'max_neighbour_error_m': max_n,
@@ -470,6 +597,8 @@ def consensus_summary(
     team = [r['share_of_team'] for r in rows]
     fleet = {
         'vehicles': n,
+        **_formation_fleet(t, pe_form, fpairs, comm, tolerance, t_from),
+        **_lag_fleet(t, eta, offsets, reference, frame, t_from),
         'settling_time_s': None if any(s is None for s in settle) or not settle else max(settle),
         'rms_worst_pair_error_m': rms_w,
         'max_pair_error_m': max_pair,
