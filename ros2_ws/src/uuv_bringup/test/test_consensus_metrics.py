@@ -267,13 +267,22 @@ def test_consensus_summary_and_table():
     assert f['delivered_share'] == pytest.approx(5 / 9)
     assert f['age_at_delivery_max_s'] == pytest.approx(0.5)
     assert v['uuv_2']['delivered_share'] == pytest.approx(0.75)  # channel metrics merged in
+    # the formation error (graph edges of this undirected graph): pairs 1-2 and 2-4 are 5 m
+    assert f['formation_pairs'] == "the communication graph's edges"
+    assert f['max_formation_error_m'] == pytest.approx(5.0)
+    assert f['formation_worst_pair'] in ('1-2', '2-4') and f['formation_settling_time_s'] is None
+    assert v['uuv_3']['max_formation_error_m'] == pytest.approx(2.0 * math.exp(-12.0))
+    assert f['along_path_lag_final_m'] is None  # no reference given: no lag
     table = consensus_table(s)
     lines = table.splitlines()
-    assert len(lines) == 2 + N + 1
-    assert lines[1].split()[0] == 'vehicle'
+    assert len(lines) == 2 + N + 4
+    header = lines[1].split()
+    assert header[:3] == ['vehicle', 'rms_form', 'max_form']  # the formation error first
     assert len({len(line) for line in lines[1:2 + N]}) == 1  # fixed width
-    assert lines[3].split()[1] == '-'  # uuv_2 never settles
-    assert lines[-1].startswith('fleet:')
+    assert lines[3].split()[header.index('settle_nom')] == '-'  # uuv_2 never settles
+    assert lines[3].split()[header.index('max_form')] == '5.000'
+    assert lines[2 + N].startswith('fleet: formation error over')
+    assert 'along-path lag' in lines[3 + N]
 
 
 def test_summary_in_the_heading_frame_with_a_perfect_formation():
@@ -311,9 +320,78 @@ def test_figures_write_png(tmp_path):
                                    t_range=(1.0, 3.0)))
     t, eta_d = _reference(201)
     eta = _formation(eta_d, 'world')
-    se = C.slot_error(t, eta, OFFSETS, eta_d)
     pairs = C.consecutive_pairs(N)
     pe = C.pair_errors(eta, OFFSETS, pairs, eta_d)
-    out = F.plot_formation_errors(t, se, pe, pairs, tmp_path / 'errors.png', tolerance=0.5)
+    out = F.plot_formation_errors(t, pe, pairs, tmp_path / 'errors.png', tolerance=0.5)
     _png(out)
     assert out == tmp_path / 'errors.png'
+
+
+# ------------------------------------------------------------------ pace: formation vs lag
+
+
+def _paced_team(frame: str, scale: float = 0.8):
+    """
+    Every vehicle exactly at its slot of the leader's paced path: W(t) = int pace dt.
+
+    The S-path (30 m line, 15 m arcs, 1 m/s), pace ``scale`` over [10, 20) s, so from 20 s
+    the team runs (1 - scale) 10 s behind the nominal timing, on the line and then the arc.
+    """
+    from uuv_msgs_py.reference import PathReference, SPath
+    ref = PathReference(SPath())
+    t = np.arange(0.0, 60.0, 0.05)
+    w = np.clip(t - 10.0, 0.0, 10.0) * (1.0 - scale)  # t - W(t) (s)
+    paced = ref.evaluate(t - w)[0]
+    return t, w, ref, _formation(paced, frame), ref.evaluate(t)[0], paced
+
+
+@pytest.mark.parametrize('frame', ['world', 'heading'])
+def test_a_pace_change_is_lag_not_formation_error(frame):
+    t, w, ref, eta, eta_d, paced = _paced_team(frame)
+    comm = parse_communication({'edges': [[1, 2], [2, 3], [3, 4]], 'directed': True,
+                                'pinned': [1], 'formation_frame': frame}, N)
+    lag = C.along_path_lag(t, eta, OFFSETS, ref, frame)
+    # the lag is the leader's pace alone: (1 - 0.8) * 10 s = 2 m from 20 s, on the arc too
+    np.testing.assert_allclose(lag.lag_s, w, atol=1e-6)
+    np.testing.assert_allclose(lag.lag_m, w, atol=1e-3)  # path speed 1 m/s (Hermite grid)
+    np.testing.assert_allclose(lag.vehicle_lag_s, np.repeat(w[:, None], N, 1), atol=1e-4)
+    # against the nominal timing the slots are 2 m off; the formation error is zero
+    se = C.slot_error(t, eta, OFFSETS, eta_d, frame)
+    assert se[t >= 20.0].min() > 1.5
+    s = C.consensus_summary(t, eta, OFFSETS, comm, eta_d, {}, [], reference=ref,
+                            tolerance=0.5, t_from=20.0)
+    f = s['fleet']
+    assert f['formation_pairs'] == 'consecutive pairs (i, i+1)'
+    # (heading frame: the slots turn with psi_d where the team is, not at the nominal time;
+    # at the nominal time this is 1.49 m; 1e-6 m is the lag fit's accuracy)
+    assert f['max_formation_error_m'] == pytest.approx(0.0, abs=1e-6)
+    assert f['formation_settling_time_s'] == 0.0
+    assert f['along_path_lag_final_m'] == pytest.approx(2.0, abs=1e-3)
+    assert f['along_path_lag_final_s'] == pytest.approx(2.0, abs=1e-6)
+    assert f['along_path_lag_max_m'] == pytest.approx(2.0, abs=1e-3)
+    assert s['vehicles']['uuv_1']['max_slot_error_m'] > 1.5  # the nominal-time measure
+    assert s['vehicles']['uuv_1']['max_formation_error_m'] == pytest.approx(0.0, abs=1e-6)
+    json.dumps(s, allow_nan=False)
+
+
+def test_one_vehicle_left_behind_is_a_formation_error_not_the_team_lag():
+    t, w, ref, eta, eta_d, paced = _paced_team('world', scale=1.0)  # no pace change
+    eta[:, 3, 0] -= np.minimum(t, 10.0)  # uuv_4 falls 10 m behind and stays there
+    lag = C.along_path_lag(t, eta, OFFSETS, ref)
+    assert abs(lag.lag_m[t <= 25.0]).max() < 1e-3  # the median ignores one of four
+    k = int(np.searchsorted(t, 25.0))  # still on the first line: -x is along the path
+    assert lag.vehicle_lag_m[k, 3] == pytest.approx(10.0, abs=1e-3)
+    comm = parse_communication({'edges': [[1, 2], [2, 3], [3, 4]], 'directed': True,
+                                'pinned': [1]}, N)
+    f = C.consensus_summary(t, eta, OFFSETS, comm, eta_d, {}, [], reference=ref,
+                            t_from=20.0)['fleet']
+    assert f['max_formation_error_m'] == pytest.approx(10.0, abs=1e-6)
+    assert f['formation_worst_pair'] == '3-4'
+
+
+def test_formation_pairs_follow_the_graph():
+    directed = parse_communication({'edges': [[1, 2], [1, 3], [1, 4]], 'directed': True,
+                                    'pinned': [1]}, N)
+    undirected = parse_communication({'edges': [[1, 3], [3, 2], [2, 4]], 'pinned': [1]}, N)
+    assert C.formation_pairs(directed) == [(1, 2), (2, 3), (3, 4)]  # a star: neighbouring slots
+    assert C.formation_pairs(undirected) == [(1, 3), (2, 3), (2, 4)]

@@ -34,6 +34,7 @@ __all__ = [
     'formation_pairs_rule',
     'AlongPathLag',
     'along_path_lag',
+    'formation_errors',
     'MinDistance',
     'time_average_age',
     'min_distance',
@@ -229,6 +230,27 @@ def along_path_lag(t: np.ndarray, eta: np.ndarray, offsets: np.ndarray, referenc
         team = np.nanmedian(lag_s, axis=1)
         team_m = np.nanmedian(lag_s * speed, axis=1)
     return AlongPathLag(team, team_m, lag_s, lag_s * speed)
+
+
+def formation_errors(t: np.ndarray, eta: np.ndarray, offsets: np.ndarray, comm: CommSpec,
+                     eta_d: np.ndarray, lag: AlongPathLag | None = None,
+                     reference=None) -> tuple[list[tuple[int, int]], np.ndarray]:
+    """
+    Return the :func:`formation_pairs` of ``comm`` and their :func:`pair_errors` (K, P) (m).
+
+    In the ``heading`` frame the desired relative positions turn with the path heading where
+    the team is: psi_d at the team's fitted path time t - ``lag.lag_s`` (``reference`` needed
+    for it), so a team behind the nominal timing on a turn shows no formation error for it;
+    otherwise (and always in the ``world`` frame) at ``eta_d``, the nominal timing.
+    """
+    pairs = formation_pairs(comm)
+    if not pairs:
+        return pairs, np.zeros((np.asarray(eta).shape[0], 0))
+    at = eta_d
+    if comm.formation_frame == 'heading' and lag is not None and reference is not None:
+        fitted = np.asarray(t, dtype=float) - np.nan_to_num(lag.lag_s)
+        at = reference.evaluate(fitted)[0]
+    return pairs, pair_errors(eta, offsets, pairs, at, comm.formation_frame)
 
 
 class MinDistance(NamedTuple):
@@ -473,7 +495,7 @@ def _formation_fleet(t, pe, pairs, comm, tolerance, t_from) -> dict[str, Any]:
                            'rms_formation_error_m': None, 'max_formation_error_m': None,
                            'formation_worst_pair': None, 'formation_worst_t_s': None,
                            'formation_settling_time_s': None}
-    if pe is None or not pairs or not t.size:
+    if not pairs or not t.size:
         return out
     worst = np.max(pe, axis=1)
     out['formation_settling_time_s'] = settling_time(t, worst, tolerance)
@@ -487,15 +509,14 @@ def _formation_fleet(t, pe, pairs, comm, tolerance, t_from) -> dict[str, Any]:
     return out
 
 
-def _lag_fleet(t, eta, offsets, reference, frame, t_from) -> dict[str, Any]:
+def _lag_fleet(t, lag: AlongPathLag | None, t_from) -> dict[str, Any]:
     """Return the fleet's along-path lag keys of :func:`consensus_summary` (None: no path)."""
     keys = ('along_path_lag_final_m', 'along_path_lag_final_s', 'along_path_lag_max_m')
-    if reference is None or not t.size:
+    if lag is None or not t.size:
         return dict.fromkeys(keys)
-    lag = along_path_lag(t, eta, offsets, reference, frame)
     late = np.abs(lag.lag_m[t >= t_from])
     return dict(zip(keys, (_float(lag.lag_m[-1]), _float(lag.lag_s[-1]),
-                           _float(late.max()) if late.size else None)))
+                           _float(np.nanmax(late)) if late.size else None)))
 
 
 def consensus_summary(
@@ -519,7 +540,8 @@ def consensus_summary(
     (``rms_formation_error_m``), their largest (``max_formation_error_m``, the pair
     ``formation_worst_pair`` 'i-j' at ``formation_worst_t_s``), the settling of the worst
     (``formation_settling_time_s``); per vehicle ``rms_formation_error_m``,
-    ``max_formation_error_m`` over its formation pairs. The slot errors below are against
+    ``max_formation_error_m`` over its formation pairs (:func:`formation_errors`). The slot
+    errors below are against
     the nominal timing ``eta_d``: a leader's pace change shows there as the team's lag. With
     ``reference`` (``evaluate(s)``, the nominal-time path) the fleet also has that lag
     (:func:`along_path_lag`): ``along_path_lag_final_m``, ``..._final_s``, and the largest
@@ -554,8 +576,8 @@ def consensus_summary(
     pe_all = pair_errors(eta, offsets, all_pairs(n), eta_d, frame)
     edges = edge_pairs(comm)
     pe_nbr = pair_errors(eta, offsets, edges, eta_d, frame) if edges else None
-    fpairs = formation_pairs(comm)
-    pe_form = pair_errors(eta, offsets, fpairs, eta_d, frame) if fpairs else None
+    lag = along_path_lag(t, eta, offsets, reference, frame) if reference is not None else None
+    fpairs, pe_form = formation_errors(t, eta, offsets, comm, eta_d, lag, reference)
     md = min_distance(eta, t)
     duration = float(t[-1]) if t.size else 0.0
     ch = channel_metrics(outcomes, broadcasts, duration, n, channel, comm)
@@ -598,7 +620,7 @@ def consensus_summary(
     fleet = {
         'vehicles': n,
         **_formation_fleet(t, pe_form, fpairs, comm, tolerance, t_from),
-        **_lag_fleet(t, eta, offsets, reference, frame, t_from),
+        **_lag_fleet(t, lag, t_from),
         'settling_time_s': None if any(s is None for s in settle) or not settle else max(settle),
         'rms_worst_pair_error_m': rms_w,
         'max_pair_error_m': max_pair,

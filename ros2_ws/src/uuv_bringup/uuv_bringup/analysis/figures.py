@@ -440,10 +440,9 @@ def _consensus_figures(a: BagAnalysis, out: Path, suffix: str) -> list[Path]:
     sc = a.scenario
     comm = sc.communication
     n = comm.n_vehicles
-    pairs = cm.formation_pairs(comm)
-    pair = cm.pair_errors(c.eta, c.offsets, pairs, c.eta_d, comm.formation_frame)
-    slot = cm.slot_error(c.t, c.eta, c.offsets, c.eta_d, comm.formation_frame)
     lag = cm.along_path_lag(c.t, c.eta, c.offsets, a.reference, comm.formation_frame)
+    pairs, pair = cm.formation_errors(c.t, c.eta, c.offsets, comm, c.eta_d, lag, a.reference)
+    slot = cm.slot_error(c.t, c.eta, c.offsets, c.eta_d, comm.formation_frame)
     summary = c.summary
     files = [
         plot_topology(comm, c.offsets, out / f'topology{suffix}.png'),

@@ -99,13 +99,12 @@ def report_table(result: dict) -> str:
 
 _CONSENSUS_COLUMNS = (
     ('vehicle', None, ''),
-    ('settle_s', 'settling_time_s', '.2f'),
-    ('rms_e_m', 'rms_slot_error_m', '.3f'),
-    ('max_e_m', 'max_slot_error_m', '.3f'),
-    ('rms_pair', 'rms_pair_error_m', '.3f'),
-    ('max_pair', 'max_pair_error_m', '.3f'),
-    ('max_nbr', 'max_neighbour_error_m', '.3f'),
+    ('rms_form', 'rms_formation_error_m', '.3f'),
+    ('max_form', 'max_formation_error_m', '.3f'),
     ('d_min_m', 'min_distance_m', '.2f'),
+    ('settle_nom', 'settling_time_s', '.2f'),
+    ('rms_e_nom', 'rms_slot_error_m', '.3f'),
+    ('max_e_nom', 'max_slot_error_m', '.3f'),
     ('bc/s', 'broadcasts_per_s', '.3f'),
     ('B/s', 'bytes_per_s', '.1f'),
     ('fair', 'share_of_fair', '.3f'),
@@ -122,17 +121,44 @@ _CONSENSUS_COLUMNS = (
 )
 
 
+def _formation_line(f: Mapping[str, Any], t_from: float) -> str:
+    """Return the fleet's formation error: what the consensus is for, read first."""
+    worst = f.get('formation_worst_pair')
+    at = '' if worst is None else f' (pair {worst} at {f["formation_worst_t_s"]:.2f} s)'
+    return (f'formation error over {f.get("formation_pairs", "the pairs")} from '
+            f'{t_from:g} s: worst pair RMS {fmt(f.get("rms_formation_error_m"), ".3f")} m, '
+            f'max {fmt(f.get("max_formation_error_m"), ".3f")} m{at}; settled '
+            f'{fmt(f.get("formation_settling_time_s"), ".2f")} s; min distance '
+            f'{fmt(f["min_distance_m"], ".2f")} m')
+
+
+def _lag_line(f: Mapping[str, Any], t_from: float) -> str:
+    """Return the team's along-path lag behind the nominal timing (not the formation)."""
+    return (f'along-path lag of the team behind the nominal timing (not the formation): '
+            f'{fmt(f.get("along_path_lag_final_m"), ".3f")} m '
+            f'({fmt(f.get("along_path_lag_final_s"), ".3f")} s) at the end, largest |lag| '
+            f'from {t_from:g} s {fmt(f.get("along_path_lag_max_m"), ".3f")} m')
+
+
 def consensus_table(summary: Mapping[str, Any]) -> str:
-    """Return a fixed-width text table of a :func:`consensus_summary`'s vehicles, fleet below."""
+    """
+    Return a fixed-width text table of a :func:`consensus_summary`, the fleet below.
+
+    Read first: the formation error (pair errors against the slot distances); the slot
+    errors against the nominal timing (``_nom``) come after and the team's along-path lag
+    has its own line.
+    """
     f = summary['fleet']
+    t_from = summary['t_from_s']
     lines = [
         f'formation frame {summary["formation_frame"]}, channel {summary["channel"]}; '
-        f'settling tolerance {summary["tolerance_m"]:g} m; e = slot error, pair = worst '
-        f'consecutive-pair error after t = {summary["t_from_s"]:g} s (m); fair = share of '
-        f'capacity / N; age = t_delivered - t_send, aoi = time-average age at the receiver (s)'
+        f'settling tolerance {summary["tolerance_m"]:g} m; form = worst error of the '
+        f"vehicle's formation pairs, |(p_i - p_j) - desired(i, j)|, e_nom = slot error against "
+        f'the nominal timing, both after t = {t_from:g} s (m); fair = share of capacity / N; '
+        f'age = t_delivered - t_send, aoi = time-average age at the receiver (s)'
     ]
     rows = [
-        [name] + [fmt(m[key], spec) for _, key, spec in _CONSENSUS_COLUMNS[1:]]
+        [name] + [fmt(m.get(key), spec) for _, key, spec in _CONSENSUS_COLUMNS[1:]]
         for name, m in summary['vehicles'].items()
     ]
     header = [c[0] for c in _CONSENSUS_COLUMNS]
@@ -140,12 +166,16 @@ def consensus_table(summary: Mapping[str, Any]) -> str:
     lines.append('  '.join(h.rjust(w) for h, w in zip(header, widths)))
     for r in rows:
         lines.append('  '.join(c.rjust(w) for c, w in zip(r, widths)))
+    lines.append('fleet: ' + _formation_line(f, t_from))
+    lines.append('       ' + _lag_line(f, t_from))
     lines.append(
-        f'fleet: settling {fmt(f["settling_time_s"], ".2f")} s, worst pair error RMS '
-        f'{fmt(f["rms_worst_pair_error_m"], ".3f")} m, max {fmt(f["max_pair_error_m"], ".3f")}'
-        f' m (any pair {fmt(f["max_any_pair_error_m"], ".3f")} m), min distance '
-        f'{fmt(f["min_distance_m"], ".2f")} m, {fmt(f["broadcasts_per_s"], ".3f")} '
-        f'broadcasts/s ({fmt(f["share_of_team"], ".3f")} of the channel), delivered '
+        f'       slots at the nominal timing (lag + formation): settling '
+        f'{fmt(f["settling_time_s"], ".2f")} s; any pair max '
+        f'{fmt(f["max_any_pair_error_m"], ".3f")} m'
+    )
+    lines.append(
+        f'       channel: {fmt(f["broadcasts_per_s"], ".3f")} broadcasts/s '
+        f'({fmt(f["share_of_team"], ".3f")} of the channel), delivered '
         f'{f["delivered"]}/{f["frames"]} ({fmt(f["delivered_share"], ".3f")})'
     )
     return '\n'.join(lines)
