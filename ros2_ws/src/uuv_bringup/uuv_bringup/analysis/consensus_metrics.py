@@ -11,8 +11,8 @@ figures are in :mod:`uuv_bringup.analysis.figures`.
 from __future__ import annotations
 
 import math
-import warnings
 from typing import Any, Mapping, NamedTuple, Sequence
+import warnings
 
 import numpy as np
 from uuv_bringup.analysis.metrics import rms, settling_time
@@ -519,6 +519,26 @@ def _lag_fleet(t, lag: AlongPathLag | None, t_from) -> dict[str, Any]:
                            _float(np.nanmax(late)) if late.size else None)))
 
 
+def _channel_fleet(rows: list[dict], outcomes, duration: float) -> dict[str, Any]:
+    """Return the fleet's channel totals of :func:`consensus_summary` (``rows``: per vehicle)."""
+    frames = sum(r['frames'] for r in rows)
+    ages = [float(o['t_delivered_s']) - float(o['t_send_s']) for o in outcomes if _delivered(o)]
+    bps = [r['bytes_per_s'] for r in rows]
+    team = [r['share_of_team'] for r in rows]
+    return {
+        'broadcasts': sum(r['broadcasts'] for r in rows),
+        'broadcasts_per_s': (sum(r['broadcasts'] for r in rows) / duration
+                             if duration > 0 else None),
+        'bytes_per_s': None if None in bps else float(sum(bps)),
+        'share_of_team': None if None in team else float(sum(team)),
+        'frames': frames,
+        **{k: sum(r[k] for r in rows) for k in OUTCOMES},
+        'delivered_share': sum(r['delivered'] for r in rows) / frames if frames else None,
+        'age_at_delivery_mean_s': float(np.mean(ages)) if ages else None,
+        'age_at_delivery_max_s': float(np.max(ages)) if ages else None,
+    }
+
+
 def consensus_summary(
     t: np.ndarray,
     eta: np.ndarray,
@@ -612,11 +632,6 @@ def consensus_summary(
         max_any = _window(t, np.max(pe_all, axis=1), t_from)[1]
     else:
         rms_w, by_pair, max_pair, max_any = None, {}, None, None
-    rows = list(ch.values())
-    frames = sum(r['frames'] for r in rows)
-    ages = [float(o['t_delivered_s']) - float(o['t_send_s']) for o in outcomes if _delivered(o)]
-    bps = [r['bytes_per_s'] for r in rows]
-    team = [r['share_of_team'] for r in rows]
     fleet = {
         'vehicles': n,
         **_formation_fleet(t, pe_form, fpairs, comm, tolerance, t_from),
@@ -628,16 +643,7 @@ def consensus_summary(
         'max_any_pair_error_m': max_any,
         'min_distance_m': (_float(np.nanmin(md.distance_m))
                            if np.isfinite(md.distance_m).any() else None),
-        'broadcasts': sum(r['broadcasts'] for r in rows),
-        'broadcasts_per_s': (sum(r['broadcasts'] for r in rows) / duration
-                             if duration > 0 else None),
-        'bytes_per_s': None if None in bps else float(sum(bps)),
-        'share_of_team': None if None in team else float(sum(team)),
-        'frames': frames,
-        **{k: sum(r[k] for r in rows) for k in OUTCOMES},
-        'delivered_share': sum(r['delivered'] for r in rows) / frames if frames else None,
-        'age_at_delivery_mean_s': float(np.mean(ages)) if ages else None,
-        'age_at_delivery_max_s': float(np.max(ages)) if ages else None,
+        **_channel_fleet(list(ch.values()), outcomes, duration),
     }
     return {
         'tolerance_m': float(tolerance),

@@ -374,7 +374,7 @@ def plot_position_errors(
                 v = a.vehicles.get(name)
                 if v is None:
                     continue
-                c = _colours(a)(v.index) if len(analyses) == 1 else VehicleColours(10)(b + 1)
+                c = _colours(a)(v.index) if len(analyses) == 1 else plt.get_cmap('tab10')(b % 10)
                 _error_panel(ax, a, name, c, bag_legend(a) if len(analyses) > 1 else name)
             ax.axhline(tolerance, color='k', ls='--', lw=0.8, label=f'tolerance {tolerance:g} m')
             ax.set_yscale('log')
@@ -402,10 +402,10 @@ def plot_trajectories_overlay(analyses: Sequence[BagAnalysis], path: Path) -> Pa
     if ref is not None:
         ax.plot(ref[:, 0], ref[:, 1], color='0.6', lw=2.5, alpha=0.6, label='reference path')
     styled = not one and max(len(a.vehicles) for a in analyses) <= len(_LINESTYLES)
-    colours = _colours(analyses[0]) if one else VehicleColours(10)
+    colours = _colours(analyses[0]) if one else VehicleColours(1)
     for b, a in enumerate(analyses):
         for k, v in enumerate(a.vehicles.values()):
-            c = colours(v.index if one else b + 1)
+            c = colours(v.index) if one else plt.get_cmap('tab10')(b % 10)
             ls = _LINESTYLES[(v.index - 1) % len(_LINESTYLES)] if styled else '-'
             label = colours.label(v.name) if one else (bag_legend(a) if k == 0 else None)
             ax.plot(v.eta[:, 0], v.eta[:, 1], ls, color=c, lw=1.0 if colours.many else 1.3,

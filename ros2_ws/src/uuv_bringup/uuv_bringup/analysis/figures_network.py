@@ -230,7 +230,7 @@ def plot_formation_errors(
     late = t >= (t_from if t_from is not None else -math.inf)
     if pe.shape[1] <= LEGEND_MAX_VEHICLES:
         for k, lab in enumerate(labels):
-            ax.plot(t, np.maximum(pe[:, k], floor), color=VehicleColours(10)(k + 1), lw=1.2,
+            ax.plot(t, np.maximum(pe[:, k], floor), color=plt.get_cmap('tab10')(k % 10), lw=1.2,
                     label=f'pair {lab}')
     elif pe.shape[1]:
         band(ax, t, pe, what='pairs', floor=floor)
@@ -299,9 +299,9 @@ def plot_along_path_lag(
                  label="the leader's pace alone (nominal minus paced path)")
         for seg in speed_profile:
             ax0.axvspan(seg.from_s, seg.to_s, color='tab:orange', alpha=0.15, lw=0)
-            ax0.text((seg.from_s + seg.to_s) / 2, 1.0, f'x{seg.scale:g}'
-                     + (' announced' if seg.announced else ' unannounced'),
-                     transform=ax0.get_xaxis_transform(), ha='center', va='bottom',
+            ax0.text((seg.from_s + seg.to_s) / 2, 0.97, f'pace x{seg.scale:g}\n'
+                     + ('announced' if seg.announced else 'unannounced'),
+                     transform=ax0.get_xaxis_transform(), ha='center', va='top',
                      fontsize=8, clip_on=True)
     ax0.axhline(0.0, color='0.5', lw=0.6)
     ax0.set_ylabel('along-path lag (m, > 0 behind)')
