@@ -30,7 +30,7 @@ from uuv_bringup.analysis.figures_network import (  # noqa: E402
     plot_topology,
 )
 from uuv_bringup.analysis.figures_style import (  # noqa: E402
-    fit_limits,
+    data_limits,
     legend_outside,
     save as _save,
     VehicleColours,
@@ -114,25 +114,45 @@ def _reference_xy(a: BagAnalysis | Sequence[BagAnalysis]) -> np.ndarray | None:
     return a.reference.evaluate(t)[0][:, :2]
 
 
-def _planar_axes(xy: Sequence[np.ndarray], width: float = 8.0, extra_w: float = 0.0):
-    """
-    Return (fig, ax) sized to the data's aspect ratio, limits fitted to ``xy``.
+_LEGEND_W_IN = 2.3
+"""Width (in) of the column beside a planar plot for its legend and colour bar."""
 
-    Equal aspect with the box giving way (``adjustable='box'``): the axes keep the data's
-    shape instead of widening its limits; ``extra_w`` (in) beside for a legend or colour bar.
+
+def _planar_axes(xy: Sequence[np.ndarray], width: float = 8.0):
     """
-    pts = np.concatenate([np.asarray(p, dtype=float).reshape(-1, 2) for p in xy])
-    pts = pts[np.all(np.isfinite(pts), axis=1)]
-    span = np.ptp(pts, axis=0) if pts.size else np.ones(2)
-    ratio = float((span[1] + 1.0) / (span[0] + 1.0))  # height / width of the data
-    if ratio > 1.0:  # tall: fix the height, the width follows (not below 3.5 in)
-        w_in, h_in = max(3.5, 9.0 / ratio), 9.0
+    Return (fig, ax, cax): axes of the data's shape, limits fitted to ``xy``, a side column.
+
+    The axes box is sized in inches to the limits' aspect ratio (equal scales on x and y),
+    the longer side 9 in (wide data: ``width``), so the data fill it; ``cax`` is an axes for
+    a colour bar in the lower part of the column on the right, the legend goes above it.
+    """
+    x0, x1, y0, y1 = data_limits(xy)
+    ratio = (y1 - y0) / (x1 - x0)  # height / width
+    if ratio > 1.0:  # tall: fix the height, the width follows
+        w_in, h_in = 9.0 / ratio, 9.0
     else:
-        w_in, h_in = width, max(3.0, width * ratio)
-    fig, ax = plt.subplots(figsize=(w_in + extra_w + 1.0, h_in + 1.4), layout='constrained')
-    fit_limits(ax, xy)
+        w_in, h_in = width, width * ratio
+    left, bottom, top = 0.9, 0.6, 0.75
+    w_in, h_in = max(w_in, 0.5), max(h_in, 0.5)
+    fw, fh = left + w_in + 0.2 + _LEGEND_W_IN + 0.9, bottom + max(h_in, 2.5) + top
+    fig = plt.figure(figsize=(fw, fh))
+    ax = fig.add_axes([left / fw, bottom / fh, w_in / fw, h_in / fh])
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_aspect('equal', adjustable='box')
-    return fig, ax
+    cb_h = min(0.55 * max(h_in, 2.5), 5.0)
+    cax = fig.add_axes([(left + w_in + 0.45) / fw, bottom / fh, 0.22 / fw, cb_h / fh],
+                       label='<colorbar>')  # matplotlib's own label for a colour bar's axes
+    return fig, ax, cax
+
+
+def _planar_legend(fig, ax, cax, colours: VehicleColours) -> None:
+    """The legend beside ``ax``, the vehicles' colour bar in ``cax`` (removed for a few)."""
+    if colours.many:
+        colours.colour_bar(fig, ax, cax=cax)
+    else:
+        cax.remove()
+    legend_outside(ax)
 
 
 def plot_trajectories(a: BagAnalysis, path: Path) -> Path:
@@ -143,7 +163,7 @@ def plot_trajectories(a: BagAnalysis, path: Path) -> Path:
     xy = [v.eta[:, :2] for v in vs] + [v.eta_d[:, :2] for v in vs if v.eta_d is not None]
     if ref is not None:
         xy.append(ref)
-    fig, ax = _planar_axes(xy, extra_w=2.2)
+    fig, ax, cax = _planar_axes(xy)
     if ref is not None:
         ax.plot(ref[:, 0], ref[:, 1], color='0.6', lw=2.5, alpha=0.6, label='reference path eta_d')
     thin = 0.8 if colours.many else 1.0
@@ -163,7 +183,7 @@ def plot_trajectories(a: BagAnalysis, path: Path) -> Path:
     ax.set_ylabel('y north (m)')
     ax.set_title(f'Planar trajectories\n{bag_title(a)}', fontsize=10)
     ax.grid(True, alpha=0.3)
-    with_vehicle_legend(fig, ax, colours)
+    _planar_legend(fig, ax, cax, colours)
     return _save(fig, path)
 
 
@@ -398,7 +418,7 @@ def plot_trajectories_overlay(analyses: Sequence[BagAnalysis], path: Path) -> Pa
     xy = [v.eta[:, :2] for a in analyses for v in a.vehicles.values()]
     if ref is not None:
         xy.append(ref)
-    fig, ax = _planar_axes(xy, extra_w=2.6)
+    fig, ax, cax = _planar_axes(xy)
     if ref is not None:
         ax.plot(ref[:, 0], ref[:, 1], color='0.6', lw=2.5, alpha=0.6, label='reference path')
     styled = not one and max(len(a.vehicles) for a in analyses) <= len(_LINESTYLES)
@@ -420,7 +440,7 @@ def plot_trajectories_overlay(analyses: Sequence[BagAnalysis], path: Path) -> Pa
     ax.set_ylabel('y north (m)')
     ax.set_title(_overlay_title('Trajectories (o start, * end)', analyses), fontsize=10)
     ax.grid(True, alpha=0.3)
-    with_vehicle_legend(fig, ax, colours if one else VehicleColours(1))
+    _planar_legend(fig, ax, cax, colours if one else VehicleColours(1))
     return _save(fig, path)
 
 

@@ -20,8 +20,8 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ['LEGEND_MAX_VEHICLES', 'DPI', 'VehicleColours', 'legend_outside', 'fit_limits',
-           'with_vehicle_legend', 'save']
+__all__ = ['LEGEND_MAX_VEHICLES', 'DPI', 'VehicleColours', 'legend_outside', 'data_limits',
+           'fit_limits', 'with_vehicle_legend', 'save']
 
 LEGEND_MAX_VEHICLES = 6
 """Up to this many vehicles the figures name each in a legend; beyond, a colour bar."""
@@ -48,14 +48,16 @@ class VehicleColours:
         """Return a line's legend label: the vehicle's name for a few, none for many."""
         return None if self.many else name
 
-    def colour_bar(self, fig, axes, label: str = 'vehicle i (uuv_i)'):
-        """Add the colour bar of the vehicle index beside ``axes`` (one axes or a list)."""
+    def colour_bar(self, fig, axes, label: str = 'vehicle i (uuv_i)', cax=None):
+        """Add the colour bar of the vehicle index beside ``axes`` (or into ``cax``)."""
         cmap = matplotlib.colors.ListedColormap(
             [self(i) for i in range(1, self.n + 1)])
         norm = matplotlib.colors.BoundaryNorm(np.arange(0.5, self.n + 1.5), cmap.N)
         sm = plt.cm.ScalarMappable(cmap=cmap, norm=norm)
         step = max(1, int(np.ceil(self.n / 10)))
         ticks = sorted({1, self.n, *range(step, self.n + 1, step)})
+        if cax is not None:
+            return fig.colorbar(sm, cax=cax, label=label, ticks=ticks)
         return fig.colorbar(sm, ax=axes, label=label, ticks=ticks, fraction=0.04, pad=0.02)
 
 
@@ -77,22 +79,27 @@ def with_vehicle_legend(fig, axes, colours: VehicleColours, legend_ax=None) -> N
     legend_outside(legend_ax)
 
 
-def fit_limits(ax, xy: Sequence[np.ndarray], margin: float = 0.05,
-               min_span: float = 1.0) -> tuple[float, float, float, float]:
+def data_limits(xy: Sequence[np.ndarray], margin: float = 0.05,
+                min_span: float = 1.0) -> tuple[float, float, float, float]:
     """
-    Set ``ax``'s limits to the box of the points ``xy`` (arrays (., 2)) plus ``margin``.
+    Return the box (x0, x1, y0, y1) of the points ``xy`` (arrays (., 2)) plus ``margin``.
 
-    The margin is a share of the larger span (at least ``min_span``, m); returns the limits
-    (x0, x1, y0, y1). With an equal aspect, use ``adjustable='box'`` so the box, not the
-    limits, gives way.
+    The margin is a share of the larger span (at least ``min_span``, m); NaN points are
+    skipped; (0, 1, 0, 1) if none is left.
     """
     pts = np.concatenate([np.asarray(p, dtype=float).reshape(-1, 2) for p in xy])
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     if pts.size == 0:
-        return (*ax.get_xlim(), *ax.get_ylim())
+        return 0.0, 1.0, 0.0, 1.0
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = margin * max(float(np.max(hi - lo)), min_span)
-    x0, x1, y0, y1 = lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad
+    return lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad
+
+
+def fit_limits(ax, xy: Sequence[np.ndarray], margin: float = 0.05,
+               min_span: float = 1.0) -> tuple[float, float, float, float]:
+    """Set ``ax``'s limits to :func:`data_limits` of ``xy`` and return them."""
+    x0, x1, y0, y1 = data_limits(xy, margin, min_span)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     return x0, x1, y0, y1
