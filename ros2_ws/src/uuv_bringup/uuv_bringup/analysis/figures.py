@@ -147,7 +147,7 @@ def _planar_axes(xy: Sequence[np.ndarray], width: float = 8.0):
 
 
 def _planar_legend(fig, ax, cax, colours: VehicleColours) -> None:
-    """The legend beside ``ax``, the vehicles' colour bar in ``cax`` (removed for a few)."""
+    """Put the legend beside ``ax``, the vehicles' colour bar in ``cax`` (removed for a few)."""
     if colours.many:
         colours.colour_bar(fig, ax, cax=cax)
     else:
