@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import enum
 import os
+from pathlib import Path
 import signal
 import sys
 import time
@@ -202,6 +203,34 @@ def _finish_all(nodes, finish, code: ExitCode, name: str) -> tuple[ExitCode, lis
     return code, lines
 
 
+PROFILE_ENV = 'UUV_CPROFILE'
+"""Measurement setting: a folder; every node process then runs under cProfile from its nodes'
+construction to its end and writes ``<name>-<pid>.prof`` there (``python -m pstats``)."""
+
+
+def _profiler():
+    """Return a running cProfile.Profile when ``UUV_CPROFILE`` names a folder, else None."""
+    if not os.environ.get(PROFILE_ENV):
+        return None
+    import cProfile
+    prof = cProfile.Profile()
+    prof.enable()
+    return prof
+
+
+def _dump_profile(prof, name: str) -> None:
+    """Write the profile of this process (``_profiler``) into the ``UUV_CPROFILE`` folder."""
+    if prof is None:
+        return
+    prof.disable()
+    folder = Path(os.environ[PROFILE_ENV])
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        prof.dump_stats(str(folder / f'{name.replace("/", "_")}-{os.getpid()}.prof'))
+    except OSError as err:
+        say(f'{name}: the profile was not written: {err}')
+
+
 def run_node(
     make: Callable[[], Any],
     name: str,
@@ -247,6 +276,7 @@ def run_node(
     nodes: list[Any] = []
     code: ExitCode = on_signal
     cause = ''
+    profiler = None
     try:
         try:
             built = make()
@@ -255,6 +285,7 @@ def run_node(
             code = ExitCode.BAD_INPUT
             return int(code)
         nodes = list(built) if isinstance(built, (list, tuple)) else [built]
+        profiler = _profiler()
         ex = make_executor()
         if run is None:
             spin_until_shutdown(nodes, executor=ex)  # returns only once a signal stopped rclpy
@@ -284,6 +315,7 @@ def run_node(
         except KeyboardInterrupt:  # raised before the call got into its own loop
             ignore_further_signals()
         code, late = _finish_all(nodes, finish, code, name)
+        _dump_profile(profiler, name)
         for line in late + ([cause] if cause else []):
             say(line)
         if exit_process:
