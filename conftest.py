@@ -72,6 +72,16 @@ def _worker() -> tuple[int, int]:
     return int(name[2:]), int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
 
 
+def pytest_xdist_auto_num_workers(config):
+    """
+    Return the workers of ``--numprocesses=auto``: one per core and one more.
+
+    The graph tests wait (DDS discovery, a paused node, a real-time run) as much as they compute;
+    a third worker on two cores fills those waits (docs/faults.md, "Test settings").
+    """
+    return (os.cpu_count() or 1) + 1
+
+
 @contextlib.contextmanager
 def _machine_share(config, exclusive: bool):
     """
