@@ -183,9 +183,8 @@ def test_a_bag_without_parameter_events_has_no_changes(tmp_path):
 
 # --------------------------------------------------------------------------- the graph
 
-DURATION_S = 60.0
-"""Lockstep runs at about 4-8 times real time here: some 8-15 s of wall clock (100 s until
-2026-12-20: the ratio after the change was 1.23 at 60 s, FACTOR wants 1.10)."""
+DURATION_S = 100.0
+"""Lockstep runs at about 4-8 times real time here: some 13-25 s of wall clock."""
 CHANGE_AFTER_S = 10.0
 """The change is asked for once the launcher reports this much simulated time; it landed 18-27 s
 later (set_param.py starts rclpy and discovers the node: 2-3 s of wall clock)."""

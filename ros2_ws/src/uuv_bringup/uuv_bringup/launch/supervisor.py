@@ -22,6 +22,7 @@ from uuv_bringup.launch.children import Child, drain, END_STOP_TIMEOUT_S, reap, 
 from uuv_bringup.launch.children import STOP_TIMEOUT_S
 from uuv_bringup.launch.plan import LaunchPlan
 from uuv_bringup.launch.runfolder import move_into
+from uuv_node_runtime.dds_shm import remove_zombie_segments
 from uuv_node_runtime.status import ExitCode
 
 __all__ = ['Supervisor', 'Outcome', 'POLL_S']
@@ -84,6 +85,7 @@ class Supervisor:
         try:
             stop([c for c in self.children if c.role == 'viewer'])
             reap(self.children)
+            remove_zombie_segments()  # what the nodes' os._exit left in /dev/shm
         finally:
             for s, h in self._old.items():
                 signal.signal(s, h)
