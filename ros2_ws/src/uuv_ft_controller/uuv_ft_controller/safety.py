@@ -19,9 +19,14 @@ The filtered u moves a reference point p_r (p_r_dot = u) that the backstepping l
 tracks (eta_e = eta - p_r, nu_d = u, so d/dt eta_e = eta_dot - nu_d holds); p_r starts at
 the vehicle and is pulled to its slot at ``reference_gain``, so no slot far away makes the
 vehicle cut through the team. Head-on meetings: the symmetric QP stalls both vehicles on the
-line of centres; each one first turns the closing part of u_nom - v_0 to its right
-(starboard, COLREGs rule 14), so two vehicles meeting head-on pass port to port; a closing
+line of centres; each one first turns the closing part of u_nom - v_0 beyond eps to its
+right (starboard, COLREGs rule 14), fully within STARBOARD_RANGE D_s and fading to nothing
+over STARBOARD_FADE D_s beyond, so two vehicles meeting head-on pass port to port; a closing
 speed below eps is not a meeting (a formation in its slots, seen through sensor noise).
+Tolerant decisions: the filter is continuous in its inputs (the head-on rule ramps in, no
+threshold makes u jump), u is "acted on" only if it moved by more than ACT_TOL_MPS, and the
+speed cap holds within CAP_REL_TOL, so last-bit differences of the state (the controller
+node's fused arithmetic against the batch core's) change neither u nor the flag.
 Nothing here imports ROS.
 """
 
@@ -32,13 +37,22 @@ import math
 import numpy as np
 from uuv_msgs_py.coordination import SafetySpec
 
-__all__ = ['SafeReference', 'filter_velocity', 'hildreth']
+__all__ = ['SafeReference', 'filter_velocity', 'hildreth', 'starboard_weight']
 
 _OCTAGON = np.array([[math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)]
                      for k in range(8)])
 STARBOARD_RANGE = 1.5
-"""The head-on rule acts within this many safety distances (below the 2 D_s slot spacing of
-the shipped formations, so a formation in its slots is not pushed sideways)."""
+"""The head-on rule acts fully within this many safety distances (the fade beyond stays
+below the 2 D_s slot spacing of the shipped formations: a formation in its slots is not
+pushed sideways)."""
+STARBOARD_FADE = 0.25
+"""Beyond STARBOARD_RANGE D_s the head-on rule fades out linearly over this many D_s."""
+ACT_TOL_MPS = 1e-9
+"""The filter "acted" only if it moved u by more than this (m/s): a scaling to the cap or a
+projection by rounding error is not an action."""
+CAP_REL_TOL = 1e-9
+"""The speed cap is met if u.u <= cap^2 (1 + CAP_REL_TOL) (a u scaled to the cap is on it
+only to the last bit)."""
 HILDRETH_SWEEPS = 60
 """Sweeps of Hildreth's method (a handful of constraints: converged to well below 1e-6)."""
 
@@ -77,8 +91,8 @@ def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec,
     p_i = np.asarray(p_i, dtype=float)
     v0 = np.asarray(v_team, dtype=float)
     u = np.asarray(u_nom, dtype=float).copy()
-    ds, act = spec.distance_m, STARBOARD_RANGE * spec.distance_m
-    eps = spec.team_velocity_margin_mps
+    u_nom = np.asarray(u_nom, dtype=float)
+    ds, eps = spec.distance_m, spec.team_velocity_margin_mps
     rows, rhs = [], []
     for p_j in sensed:
         delta = p_i - np.asarray(p_j, dtype=float)
@@ -87,21 +101,33 @@ def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec,
             continue
         n = -delta / d  # towards j
         closing = float((u - v0) @ n)
-        if closing > eps and d < act:  # starboard rule: turn the closing part to the right
-            u = u + spec.starboard_gain * closing * np.array([n[1], -n[0]])
+        push = spec.starboard_gain * starboard_weight(d, ds) * max(0.0, closing - eps)
+        if push > 0.0:  # starboard rule: turn the closing part to the right
+            u = u + push * np.array([n[1], -n[0]])
         # -delta^T (u - v0) <= gamma h / 4 - d eps / 2
         rows.append(-delta)
         rhs.append(spec.cbf_rate_per_s * (d * d - ds * ds) / 4.0 - d * eps / 2.0
                    - float(delta @ v0))
     A = np.array(rows).reshape(-1, 2)
     b = np.array(rhs)
-    cap = spec.max_speed_mps
-    if np.all(A @ u <= b + 1e-12) and u @ u <= cap * cap:
-        return u, bool(np.any(u != u_nom))
-    out = hildreth(u, A, b)
-    if out @ out > cap * cap * (1 + 1e-9):  # the speed cap joins as an octagon
-        out = hildreth(u, np.vstack([A, _OCTAGON]), np.concatenate([b, np.full(8, cap)]))
-    return out, True
+    cap2 = spec.max_speed_mps ** 2 * (1.0 + CAP_REL_TOL)
+    if not (np.all(A @ u <= b + 1e-12) and u @ u <= cap2):
+        u0 = u
+        u = hildreth(u0, A, b)
+        if u @ u > cap2:  # the speed cap joins as an octagon
+            u = hildreth(u0, np.vstack([A, _OCTAGON]),
+                         np.concatenate([b, np.full(8, spec.max_speed_mps)]))
+    return u, bool(np.abs(u - u_nom).max() > ACT_TOL_MPS)
+
+
+def starboard_weight(d: float, ds: float) -> float:
+    """
+    Return the head-on rule's weight at distance d (m), safety distance ds (m).
+
+    1 within STARBOARD_RANGE ds, 0 beyond (STARBOARD_RANGE + STARBOARD_FADE) ds, linear
+    between (no jump: module docstring).
+    """
+    return min(1.0, max(0.0, (STARBOARD_RANGE + STARBOARD_FADE - d / ds) / STARBOARD_FADE))
 
 
 class SafeReference:
