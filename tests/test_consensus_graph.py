@@ -3,6 +3,9 @@ Integration: consensus over the acoustic channel node, through the real graph.
 
 A lossy 4-vehicle network (random access, 20 % loss, collisions, half duplex, frames
 0.3 s long, i.e. 30 samples) is run once through the graph and once by the batch core.
+The old scheme (the predictors) on the shipped ring runs as
+consensus_results.predictor_variant (the shipped files select ``content: path``); the
+shipped ring itself runs once with the controllers composed.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from conftest import (domain_for, env_with_domain, mission_started, REPO, run, r
 import numpy as np
 import pytest
 from uuv_bringup.analysis import bag_analysis
+from uuv_bringup.experiments.consensus_results import predictor_variant
 from uuv_bringup.sim.batch import simulate
 from uuv_ft_controller.scenario import load_scenario
 from uuv_ft_controller.slice import SLICE_KEYS
@@ -124,15 +128,28 @@ def test_the_bag_holds_the_network_and_analyze_bag_reports_it(lossy_run, tmp_pat
         assert (tmp_path / 'plots' / name).stat().st_size > 10_000
 
 
-@pytest.mark.parametrize('extra', [[], ['--compose']])
-def test_shipped_ring_runs_in_both_process_layouts(tmp_path, extra):
+RING3 = REPO / 'scenarios' / 'consensus_ring3.yaml'
+
+
+def _predictor_ring(tmp_path, **broadcast):
+    """Write the shipped ring with the old scheme (predictor_variant) and return its file."""
+    f = tmp_path / 'ring3_predictors.json'
+    f.write_text(json.dumps(predictor_variant(RING3, **broadcast).to_dict()))
+    return f
+
+
+@pytest.mark.parametrize('scheme, extra', [('predictors', []), ('predictors', ['--compose']),
+                                           ('shipped', ['--compose'])])
+def test_ring_runs_in_both_process_layouts(tmp_path, scheme, extra):
     out = tmp_path / 'ring'
-    env = env_with_domain(domain_for(1210 + len(extra)))
-    proc = run(run_fleet_cmd('--scenario', str(REPO / 'scenarios' / 'consensus_ring3.yaml'),
-                             '--duration', '3', '--out', str(out), '--quiet', *extra), env)
+    env = env_with_domain(domain_for(1210 + len(extra) + 2 * (scheme == 'shipped')))
+    sc = RING3 if scheme == 'shipped' else _predictor_ring(tmp_path)
+    proc = run(run_fleet_cmd('--scenario', str(sc), '--duration', '3', '--out', str(out),
+                             '--quiet', *extra), env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    res = simulate(replace(load_scenario(REPO / 'scenarios' / 'consensus_ring3.yaml'),
-                           duration_s=3.0))
+    res = simulate(replace(load_scenario(sc), duration_s=3.0))
+    assert (load_scenario(sc).communication.broadcast.content
+            == ('path' if scheme == 'shipped' else 'target'))
     assert np.abs(np.array(_report(out, 'plant')['final_eta']) - res.eta[-1]).max() < 1e-9
 
 
@@ -157,9 +174,7 @@ def test_a_bad_network_is_refused_before_anything_starts(tmp_path, section, word
 
 def test_real_time_consensus_broadcasts_are_echoable(tmp_path):
     """Real-time mode with the channel node; `echo_topic` shows broadcast events live."""
-    sc = tmp_path / 'ring_state.yaml'
-    sc.write_text((REPO / 'scenarios' / 'consensus_ring3.yaml').read_text()
-                  .replace('content: target', 'content: state'))
+    sc = _predictor_ring(tmp_path, content='state')
     env = env_with_domain(domain_for(1230))
     out = tmp_path / 'bag'
     proc = start_fleet(['--scenario', str(sc), '--real-time', '--duration', '30'], env, out)

@@ -1,14 +1,23 @@
-# Consensus of ten vehicles over a directed chain, uuv_1 pinned; TDMA acoustic channel.
-# Leader-follower consensus over a modelled acoustic network (issue 12, README "Consensus").
-# The paper's vehicles, path, disturbance and gains (scenarios/paper.yaml); only uuv_1 hears
-# the reference, the others only their neighbours' broadcasts through the channel.
+# Coordinated path following of ten vehicles over a directed chain, uuv_1 pinned; TDMA modem.
+# Coordinated path following over a modelled acoustic network (issue 24, docs/consensus.md):
+# every vehicle holds the path (the shared plan); the team agrees on the path parameter gamma
+# over the graph; only uuv_1 knows the leader's pace (unannounced: 0.8 x over [40, 60) s,
+# 1.2 x over [80, 100) s). Safety filter on (2 m). The paper's vehicles, disturbance, gains.
 # Line abreast, world-frame slots; starts 3-6 m behind and up to 2 m off the slots, at rest.
 # A directed chain: uuv_i+1 hears uuv_i; realistic TDMA micro-modem channel.
+# The old scheme (predictors: content target/state): consensus_results.predictor_variant.
 name: consensus_chain10
 disturbance_delta: 5.0
 sample_period_s: 0.01
 mass_scale: 1.0
-path: {line_m: 30.0, radius_m: 15.0, speed_mps: 1.0, start: [0.0, 0.0]}
+path:
+  line_m: 30.0
+  radius_m: 15.0
+  speed_mps: 1.0
+  start: [0.0, 0.0]
+  speed_profile:  # the leader's pace, unannounced (only uuv_1's slice holds it; issue 24)
+    - {from_s: 40.0, to_s: 60.0, scale: 0.8, announced: false}
+    - {from_s: 80.0, to_s: 100.0, scale: 1.2, announced: false}
 vehicles:
   - {eta0: [-4.71421, 17.7156, 0.0468548], offset: [0, 18, 0.0]}
   - {eta0: [-3.61829, 15.2533, 0.194153], offset: [0, 14, 0.0]}
@@ -24,8 +33,9 @@ communication:
   edges: [[1, 2], [2, 3], [3, 4], [4, 5], [5, 6], [6, 7], [7, 8], [8, 9], [9, 10]]
   directed: true
   pinned: {1: 1.0}
-  broadcast: {rule: event, content: target, predictor: turn, c0_m: 0.1, c1_m: 1.0, decay_per_s: 0.1, max_silence_s: 20.0}
+  broadcast: {content: path}
   channel: modem
+safety: {enabled: true, distance_m: 2.0}  # the reciprocal-CBF filter, 10 m range-and-bearing sensor
 gains:
   # Printed in Section 4:
   l1: 0.01

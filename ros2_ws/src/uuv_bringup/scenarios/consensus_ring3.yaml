@@ -1,9 +1,10 @@
-# Consensus of three vehicles over an undirected ring, uuv_1 pinned; TDMA acoustic channel.
-# Leader-follower consensus over a modelled acoustic network (issue 12, README "Consensus").
-# The paper's vehicles, path, disturbance and gains (scenarios/paper.yaml); only uuv_1 hears
-# the reference, the others only their neighbours' broadcasts through the channel.
-# Line abreast, world-frame slots; starts 3-6 m behind and up to 2 m off the slots, at rest.
-# A ring of three (undirected), uuv_1 pinned; TDMA micro-modem channel.
+# Coordinated path following of three vehicles over an undirected ring, uuv_1 pinned; TDMA modem.
+# Coordinated path following over a modelled acoustic network (issue 24, docs/consensus.md):
+# every vehicle holds the path (the shared plan) and the team agrees on the path parameter
+# gamma over the graph; nominal pace. Safety filter on (2 m). The paper's vehicles,
+# disturbance and gains. Line abreast, world-frame slots; starts 3-6 m behind and up to 2 m
+# off the slots, at rest. A ring of three (undirected), uuv_1 pinned; TDMA micro-modem.
+# The old scheme (predictors: content target/state): consensus_results.predictor_variant.
 name: consensus_ring3
 disturbance_delta: 5.0
 sample_period_s: 0.01
@@ -16,8 +17,9 @@ vehicles:
 communication:
   edges: [[1, 2], [2, 3], [3, 1]]
   pinned: {1: 1.0}
-  broadcast: {rule: event, content: target, predictor: turn}
+  broadcast: {content: path}
   channel: modem
+safety: {enabled: true, distance_m: 2.0}  # the reciprocal-CBF filter, 10 m range-and-bearing sensor
 gains:
   # Printed in Section 4:
   l1: 0.01

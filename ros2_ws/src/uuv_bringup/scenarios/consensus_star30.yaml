@@ -1,9 +1,10 @@
-# Consensus of thirty vehicles over a star, the hub uuv_1 pinned; TDMA acoustic channel.
-# Leader-follower consensus over a modelled acoustic network (issue 12, README "Consensus").
-# The paper's vehicles, path, disturbance and gains (scenarios/paper.yaml); only uuv_1 hears
-# the reference, the others only their neighbours' broadcasts through the channel.
-# Line abreast, world-frame slots; starts 3-6 m behind and up to 2 m off the slots, at rest.
-# A star of 30: the hub uuv_1 is pinned and every other vehicle hears only the hub; TDMA micro-modem.
+# Coordinated path following of thirty vehicles over a star, the hub uuv_1 pinned; TDMA modem.
+# Coordinated path following over a modelled acoustic network (issue 24, docs/consensus.md):
+# every vehicle holds the path (the shared plan) and the team agrees on the path parameter
+# gamma over the graph; nominal pace. Safety filter on (2 m). The paper's vehicles,
+# disturbance and gains. Line abreast, world-frame slots; starts 3-6 m behind and up to 2 m
+# off the slots, at rest. A star of 30: every other vehicle hears only the hub; TDMA modem.
+# The old scheme (predictors: content target/state): consensus_results.predictor_variant.
 name: consensus_star30
 disturbance_delta: 5.0
 sample_period_s: 0.01
@@ -44,8 +45,9 @@ communication:
   edges: [[1, 2], [1, 3], [1, 4], [1, 5], [1, 6], [1, 7], [1, 8], [1, 9], [1, 10], [1, 11], [1, 12], [1, 13], [1, 14], [1, 15], [1, 16], [1, 17], [1, 18], [1, 19], [1, 20], [1, 21], [1, 22], [1, 23], [1, 24], [1, 25], [1, 26], [1, 27], [1, 28], [1, 29], [1, 30]]
   directed: true
   pinned: {1: 1.0}
-  broadcast: {rule: event, content: target, predictor: turn}
+  broadcast: {content: path}
   channel: modem
+safety: {enabled: true, distance_m: 2.0}  # the reciprocal-CBF filter, 10 m range-and-bearing sensor
 gains:
   # Printed in Section 4:
   l1: 0.01

@@ -2,16 +2,18 @@
 Separation on the batch core: coordinated path following with the safety filter (issue 24).
 
 Every pair of vehicles, on their true positions, stays at least min(1 m, initial distance)
-apart at every sample: ring3, chain10, random10 and star30 (the shipped scenarios with
-``content: path``, the acceptance pace, safety on) over their start-up, when they close on
-their slots from a bunched start, and the crossing start (four vehicles swapping sides)
-over its crossing. The crossing without the filter shows the check can fail.
+apart at every sample of the whole 120 s mission: the shipped ring3, chain10, random10,
+star30 and crossing (``content: path``, safety distance 2 m; chain10 and random10 with their
+unannounced pace segments), run once each (a module fixture) on the batch core, which the
+graph matches (tests/test_path_graph.py). The same runs check the Done-when of issue 24
+for chain10 and random10 and that the crossing's head-on pairs pass. The crossing without
+the filter shows the check can fail.
 """
 
 import numpy as np
 import pytest
-from uuv_bringup.analysis.consensus_metrics import separation
-from uuv_bringup.experiments.path_results import variant
+from uuv_bringup.analysis.consensus_metrics import pair_errors, separation
+from uuv_bringup.experiments.path_results import scored_pairs, shipped, variant
 from uuv_bringup.sim.batch import simulate
 
 
@@ -30,23 +32,55 @@ def test_separation_of_a_hand_made_run():
         separation(eta[:, :1])
 
 
-# (scenario, seconds): the closest approaches are in the start-up (ring3, chain10,
-# random10, star30: at t = 0 in the 120 s runs of docs/consensus.md) and at 9.3 s (crossing)
-CASES = [('consensus_ring3', 10.0), ('consensus_chain10', 10.0),
-         ('consensus_random10', 10.0), ('consensus_star30', 10.0), ('crossing', 15.0)]
+SHIPPED = ['consensus_ring3', 'consensus_chain10', 'consensus_random10', 'consensus_star30',
+           'consensus_crossing']
+"""Issue 24's separation check: these shipped files (safety distance 2 m), 120 s each."""
+DURATION_S = 120.0
 
 
-@pytest.mark.parametrize('name,duration', CASES, ids=[c[0] for c in CASES])
-def test_every_pair_keeps_its_floor_with_the_safety_filter(name, duration):
-    sc = variant(name, announced=False if name != 'crossing' else None, safety=True,
-                 duration=duration)
-    res = simulate(sc)
+@pytest.fixture(scope='module')
+def shipped_runs():
+    """Each shipped scenario as it is, 120 s on the batch core (graph = batch: test_path_graph)."""
+    runs = {}
+    for name in SHIPPED:
+        sc = shipped(name, DURATION_S)
+        assert sc.safety is not None and sc.safety.enabled and sc.safety.distance_m == 2.0
+        runs[name] = (sc, simulate(sc))
+    return runs
+
+
+@pytest.mark.parametrize('name', SHIPPED)
+def test_every_pair_keeps_its_floor_over_the_whole_mission(shipped_runs, name):
+    sc, res = shipped_runs[name]
+    assert res.t[-1] >= DURATION_S - 0.011 and res.eta.shape[1] == sc.n_vehicles
     sep = separation(res.eta)
     assert sep.margin_m >= 0.0, (name, sep.pair, float(res.t[sep.index]), sep.margin_m)
 
 
+@pytest.mark.parametrize('name', ['consensus_chain10', 'consensus_random10'])
+def test_the_shipped_unannounced_pace_holds_the_formation(shipped_runs, name):
+    """Issue 24's Done-when on the shipped files: pairs within 0.5 m from 60 s, <= 0.07 bc/s."""
+    sc, res = shipped_runs[name]
+    assert [s.announced for s in sc.speed_profile] == [False, False]
+    pairs = scored_pairs(sc)
+    late = res.t >= 60.0
+    err = pair_errors(res.eta, sc.offsets(), pairs)[late]
+    assert err.max() <= 0.5, (name, pairs[int(np.argmax(err.max(axis=0)))], float(err.max()))
+    assert res.broadcast.sum() / sc.n_vehicles / DURATION_S <= 0.07
+
+
+def test_the_crossing_meets_head_on_without_deadlock(shipped_runs):
+    """Both head-on pairs pass: the team ends in formation (a deadlock would hold them apart)."""
+    sc, res = shipped_runs['consensus_crossing']
+    assert np.abs(sc.eta0()[:, 1] - sc.offsets()[:, 1]).min() >= 6.0  # far side of the slots
+    pairs = [(i, j) for i in range(1, 5) for j in range(i + 1, 5)]
+    start = pair_errors(res.eta[:1], sc.offsets(), pairs)
+    end = pair_errors(res.eta[-100:], sc.offsets(), pairs)
+    assert start.min() >= 6.0 and end.max() < 0.05, end.max(axis=0)
+
+
 def test_the_crossing_collides_without_the_filter():
-    sc = variant('crossing', announced=None, safety=False, duration=5.0)
+    sc = variant('consensus_crossing', announced=None, safety=False, duration=5.0)
     sep = separation(simulate(sc).eta)
     assert sep.margin_m < -0.5 and sep.min_distance_m < 0.5
 

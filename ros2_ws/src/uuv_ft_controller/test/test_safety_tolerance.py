@@ -1,4 +1,4 @@
-"""The safety filter's decisions are tolerant: last-bit input changes move neither u nor the flag."""
+"""The safety filter decides tolerantly: last-bit input changes move neither u nor the flag."""
 
 import math
 

@@ -2,7 +2,10 @@
 Consensus over the acoustic network: the README's tables, from one command.
 
 chain10 and the 30-vehicle star through the graph, the rest on the batch core (every core, one
-process per run); what each table holds: docs/consensus.md, "Results".
+process per run); what each table holds: docs/consensus.md, "Results". These tables are the
+old scheme's (neighbours' predicted poses, ``content: target`` or ``state``): the shipped
+scenarios select coordinated path following (``content: path``, path_results), so each runs
+here as :func:`predictor_variant`, the old scheme written out.
 """
 
 from __future__ import annotations
@@ -23,8 +26,9 @@ import numpy as np
 from uuv_bringup.analysis import consensus_metrics as cm
 from uuv_bringup.launch.rosenv import ros_environment
 from uuv_bringup.paths import RUN_FLEET, scenario_file
-from uuv_ft_controller.scenario import load_scenario, Scenario
+from uuv_ft_controller.scenario import Scenario
 from uuv_msgs_py.comms import parse_channel
+from uuv_msgs_py.mission import read_mission_file
 from uuv_msgs_py.reference import reference_for
 
 CHAIN = scenario_file('consensus_chain10')
@@ -36,6 +40,25 @@ PERIODS = (1, 2, 3, 4, 6, 8)
 """Periodic broadcasting: every k-th own slot, for these k."""
 SAME_ACCURACY = 1.01
 """A periodic run "reaches" the event-triggered accuracy if its RMS is within 1 % of it."""
+PREDICTOR_BROADCAST = {'rule': 'event', 'content': 'target', 'predictor': 'turn'}
+"""The old scheme's broadcast section (the shipped files' before issue 24; defaults else)."""
+
+
+def predictor_variant(scenario_file: Path, **broadcast) -> Scenario:
+    """
+    Return the shipped scenario in ``scenario_file`` with the old scheme (the predictors).
+
+    The broadcast section PREDICTOR_BROADCAST (``broadcast`` overrides its keys, e.g.
+    ``content='state'``); no pace segments, no coordination, no safety filter (the old
+    scheme has none of them). Everything else as shipped.
+    """
+    data = dict(read_mission_file(scenario_file))
+    data['communication'] = {**data['communication'],
+                             'broadcast': {**PREDICTOR_BROADCAST, **broadcast}}
+    data['path'] = {k: v for k, v in data['path'].items() if k != 'speed_profile'}
+    for key in ('coordination', 'safety'):
+        data.pop(key, None)
+    return Scenario.from_mapping(data)
 
 
 def _with(sc: Scenario, channel: str | None = None, **broadcast) -> Scenario:
@@ -185,8 +208,8 @@ def main(argv=None) -> int:
     star_duration = 10.0 if ns.quick else ns.star_duration
     if duration is not None:
         star_duration = min(star_duration, duration)
-    chain = load_scenario(CHAIN)
-    ring = load_scenario(RING)
+    chain = predictor_variant(CHAIN)
+    ring = predictor_variant(RING)
     if duration is not None:
         chain, ring = (replace(s, duration_s=duration) for s in (chain, ring))
     t_start = time.perf_counter()
@@ -212,11 +235,16 @@ def main(argv=None) -> int:
     if not ns.no_graph:
         with tempfile.TemporaryDirectory(prefix='uuv_consensus_') as tmp:
             print('consensus_results: chain10 through the graph ...', flush=True)
-            result['graph_chain10'] = graph_case(CHAIN, duration, Path(tmp) / 'chain10', [])
+            files = {}
+            for name, src in (('chain10', CHAIN), ('star30', STAR)):  # the old scheme written out
+                files[name] = Path(tmp) / f'consensus_{name}_predictors.json'
+                files[name].write_text(json.dumps(predictor_variant(src).to_dict()))
+            result['graph_chain10'] = graph_case(files['chain10'], duration,
+                                                 Path(tmp) / 'chain10', [])
             print('consensus_results: star30 through the graph (composed controllers) ...',
                   flush=True)
-            result['graph_star30'] = graph_case(STAR, star_duration, Path(tmp) / 'star30',
-                                                ['--compose'])
+            result['graph_star30'] = graph_case(files['star30'], star_duration,
+                                                Path(tmp) / 'star30', ['--compose'])
     _print_graph(result, duration)
     if ns.json:
         Path(ns.json).write_text(json.dumps(result, indent=1, default=float) + '\n')

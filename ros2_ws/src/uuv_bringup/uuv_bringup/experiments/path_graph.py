@@ -2,9 +2,10 @@
 Coordinated path following through the graph: path_results' cases, run by run_fleet.
 
 ``python -m uuv_bringup.experiments.path_graph --cases a,b [--duration S] [--out DIR]
-[--json F] [--no-batch]`` writes each case's mission (path_results.variant: the shipped
-scenario with ``content: path``, the acceptance pace, safety on or off) to DIR, runs it
-through the ROS graph (lockstep, one process per controller), and prints what
+[--json F] [--no-batch] [--events] [--compose]`` writes each case's mission
+(path_results.variant: the shipped scenario as it is, or with the acceptance pace
+announced or not, safety on or off, the ``harsh`` channel) to DIR, runs it through the ROS
+graph (lockstep, one process per controller, or all composed in one), and prints what
 path_results.measure prints for the batch core, from the bag and the controllers' reports:
 the worst pair error from 60 s (consecutive pairs of a directed graph or chain10, else the
 graph's edges), broadcasts per vehicle per second, the minimum distance between any two
@@ -33,13 +34,13 @@ FIGURES = ('worst_pair_from_60_m', 'rms_pair_from_60_m', 'broadcasts_per_vehicle
 """The figures printed for each core (path_results.measure's keys)."""
 
 
-def graph_measure(sc, out: Path, t_from: float = 60.0) -> dict:
+def graph_measure(sc, out: Path, t_from: float = 60.0, extra: list[str] = ()) -> dict:
     """Run ``sc`` through the graph into ``out`` and return path_results.measure's figures."""
     out.mkdir(parents=True, exist_ok=True)
     mission = out / f'{sc.name}.json'
     mission.write_text(json.dumps(sc.to_dict()))
     bag = out / 'run'
-    a, wall = run_and_analyze(mission, bag)
+    a, wall = run_and_analyze(mission, bag, list(extra))
     c = a.consensus
     n = sc.n_vehicles
     err = cm.pair_errors(c.eta, sc.offsets(), scored_pairs(sc))
@@ -93,19 +94,20 @@ def main(argv=None) -> int:
     ap.add_argument('--no-batch', action='store_true', help='the graph only')
     ap.add_argument('--events', action='store_true', help='also compare every event with a '
                     'batch run (event_agreement)')
+    ap.add_argument('--compose', action='store_true', help='all controllers in one process')
     a = ap.parse_args(argv)
     cases = a.cases.split(',')
-    bad = [c for c in cases if c not in CASES or c.endswith('_harsh')]
+    bad = [c for c in cases if c not in CASES]
     if bad:
-        print(f'--cases: {bad[0]!r}: allowed {", ".join(c for c in CASES if "harsh" not in c)}')
+        print(f'--cases: {bad[0]!r}: allowed {", ".join(CASES)}')
         return 2
     root = a.out or Path(tempfile.mkdtemp(prefix='path_graph_'))
     results = {}
     for case in cases:
         name, announced, safety = CASES[case]
-        sc = variant(name, announced, safety, 60.0 if name == 'consensus_star30'
-                     else a.duration)
-        g = graph_measure(sc, root / case)
+        sc = variant(name, announced, safety, a.duration,
+                     'harsh' if case.endswith('_harsh') else None)
+        g = graph_measure(sc, root / case, extra=['--compose'] if a.compose else [])
         row = {'graph': g}
         if not a.no_batch:
             row['batch'] = measure(sc)

@@ -2,9 +2,10 @@
 Coordinated path following on the batch core: pace segments, graphs with cycles, separation.
 
 ``python -m uuv_bringup.experiments.path_results [--duration S] [--cases a,b] [--seeds
-0,1] [--pace-lead S] [--json F] [--figures DIR]`` runs the shipped consensus scenarios with
-``content: path`` (issue 24), a leader pace of 0.8 over [40, 60) s and 1.2 over [80, 100) s
-(unannounced or announced), the safety filter on or off, and prints per case: the worst
+0,1] [--pace-lead S] [--json F] [--figures DIR]`` runs the shipped consensus scenarios
+(``content: path``, issue 24) as they are or as variants: a leader pace of 0.8 over
+[40, 60) s and 1.2 over [80, 100) s (unannounced or announced), the safety filter on or off,
+the ``harsh`` channel, and prints per case: the worst
 consecutive-pair (random10: graph-edge) error from 60 s, the slot error against the
 leader's true pace, broadcasts per vehicle per second, the separation on the true positions
 (closest distance, margin over min(1 m, initial)) and the share of samples the safety filter
@@ -25,60 +26,56 @@ from uuv_ft_controller.scenario import Scenario
 from uuv_msgs_py.coordination import pace_at
 from uuv_msgs_py.mission import read_mission_file
 
-__all__ = ['variant', 'measure', 'CROSSING', 'main']
+__all__ = ['variant', 'shipped', 'measure', 'main']
 
 PACE = [{'from_s': 40.0, 'to_s': 60.0, 'scale': 0.8},
         {'from_s': 80.0, 'to_s': 100.0, 'scale': 1.2}]
 """The leader's pace of issue 24's acceptance (times the nominal path speed)."""
-
-CROSSING = {
-    'name': 'consensus_crossing',
-    'path': {'line_m': 30.0, 'radius_m': 15.0, 'speed_mps': 1.0, 'start': [0.0, 0.0]},
-    # Four vehicles start on the far side of their slots: 1 <-> 4 and 2 <-> 3 swap sides,
-    # so their courses to their slots cross head-on (issue 24: "crossing courses").
-    'vehicles': [{'eta0': [0.0, -9.0, 0.0], 'offset': [0, 9, 0.0]},
-                 {'eta0': [0.0, -3.0, 0.0], 'offset': [0, 3, 0.0]},
-                 {'eta0': [0.0, 3.0, 0.0], 'offset': [0, -3, 0.0]},
-                 {'eta0': [0.0, 9.0, 0.0], 'offset': [0, -9, 0.0]}],
-    'communication': {'edges': [[1, 2], [2, 3], [3, 4], [4, 1]], 'pinned': {1: 1.0},
-                      'broadcast': {'content': 'path'}, 'channel': 'modem'},
-}
-"""A crossing start (built here; the shipped scenario file waits for the graph side)."""
 
 
 def variant(name: str, announced: bool | None = False, safety: bool = True,
             duration: float = 120.0, channel: str | None = None,
             channel_seed: int | None = None, pace_lead_s: float | None = None) -> Scenario:
     """
-    Return shipped scenario ``name`` (or 'crossing') with content path, pace and safety.
+    Return shipped scenario ``name`` with content path, the pace and safety on or off.
 
-    ``channel``: a preset instead of the scenario's; ``channel_seed``: the channel's draws;
-    ``pace_lead_s``: coordination.pace_lead_s instead of its default.
+    ``announced``: the acceptance pace (PACE) announced (True) or not (False); None: the
+    file's own pace (none in ring3, star30, crossing); 'shipped': the file as it is (pace
+    and safety section too; ``safety`` ignored). ``channel``: a preset instead of the
+    scenario's; ``channel_seed``: the channel's draws; ``pace_lead_s``:
+    coordination.pace_lead_s instead of its default.
     """
-    if name == 'crossing':
-        data = json.loads(json.dumps(CROSSING))
-        gains = read_mission_file(paths.scenario_file('consensus_chain10'))['gains']
-        data['gains'] = gains
-        data['disturbance_delta'] = 5.0
-    else:
-        data = read_mission_file(paths.scenario_file(name))
-    data = dict(data)
-    comm = dict(data['communication'])
-    comm['broadcast'] = {'content': 'path'}
-    if channel is not None:
-        comm['channel'] = channel
-    if channel_seed is not None:
-        comm['channel'] = {'preset': comm['channel'], 'seed': int(channel_seed)}
-    data['communication'] = comm
+    data = dict(read_mission_file(paths.scenario_file(name)))
+    if announced == 'shipped':
+        data['duration_s'] = duration
+        return shipped_with(data, channel, channel_seed, pace_lead_s)
+    data['communication'] = {**data['communication'], 'broadcast': {'content': 'path'}}
     path = dict(data['path'])
     if announced is not None:
         path['speed_profile'] = [{**s, 'announced': announced} for s in PACE]
     data['path'] = path
     data['duration_s'] = duration
-    data['safety'] = {'enabled': safety}
+    data['safety'] = {**data.get('safety', {}), 'enabled': safety}
+    return shipped_with(data, channel, channel_seed, pace_lead_s)
+
+
+def shipped_with(data: dict, channel=None, channel_seed=None, pace_lead_s=None) -> Scenario:
+    """Return the mission ``data`` with another channel preset, seed or pace lead (if given)."""
+    data = dict(data)
+    comm = dict(data['communication'])
+    if channel is not None:
+        comm['channel'] = channel
+    if channel_seed is not None:
+        comm['channel'] = {'preset': comm['channel'], 'seed': int(channel_seed)}
+    data['communication'] = comm
     if pace_lead_s is not None:
-        data['coordination'] = {'pace_lead_s': float(pace_lead_s)}
+        data['coordination'] = {**data.get('coordination', {}), 'pace_lead_s': float(pace_lead_s)}
     return Scenario.from_mapping(data)
+
+
+def shipped(name: str, duration: float = 120.0) -> Scenario:
+    """Return shipped scenario ``name`` as it is, for ``duration`` s."""
+    return variant(name, 'shipped', duration=duration)
 
 
 def scored_pairs(sc: Scenario) -> list:
@@ -137,6 +134,9 @@ def measure(sc: Scenario, t_from: float = 60.0, figure: Path | None = None) -> d
 
 
 CASES = {
+    'chain10': ('consensus_chain10', 'shipped', True),
+    'random10': ('consensus_random10', 'shipped', True),
+    'ring3': ('consensus_ring3', 'shipped', True),
     'chain10_unannounced': ('consensus_chain10', False, True),
     'chain10_announced': ('consensus_chain10', True, True),
     'random10_unannounced': ('consensus_random10', False, True),
@@ -146,15 +146,17 @@ CASES = {
     'chain10_announced_nosafety': ('consensus_chain10', True, False),
     'random10_announced_nosafety': ('consensus_random10', True, False),
     'ring3_unannounced': ('consensus_ring3', False, True),
-    'star30': ('consensus_star30', None, True),
+    'star30': ('consensus_star30', 'shipped', True),
     'star30_nosafety': ('consensus_star30', None, False),
-    'crossing': ('crossing', None, True),
-    'crossing_nosafety': ('crossing', None, False),
+    'crossing': ('consensus_crossing', 'shipped', True),
+    'crossing_nosafety': ('consensus_crossing', None, False),
     'chain10_harsh': ('consensus_chain10', False, True),
     'random10_harsh': ('consensus_random10', False, True),
     'chain10_announced_harsh': ('consensus_chain10', True, True),
     'random10_announced_harsh': ('consensus_random10', True, True),
 }
+"""Case: (scenario, pace: 'shipped' the file as it is, False/True PACE unannounced/announced,
+None the file's own; safety on)."""
 
 
 def main(argv=None) -> int:
@@ -184,13 +186,12 @@ def main(argv=None) -> int:
     for case, seed in ((c, s) for c in cases for s in seeds):
         name, announced, safety = CASES[case]
         channel = 'harsh' if case.endswith('_harsh') else None
-        dur = 60.0 if name == 'consensus_star30' else a.duration
         case = case if seed is None else f'{case}@{seed}'
         fig = None
         if a.figures is not None:
             a.figures.mkdir(parents=True, exist_ok=True)
             fig = a.figures / f'separation_{case.replace("@", "_seed")}.png'
-        r = measure(variant(name, announced, safety, dur, channel, seed, a.pace_lead),
+        r = measure(variant(name, announced, safety, a.duration, channel, seed, a.pace_lead),
                     figure=fig)
         out[case] = r
         print(f'{case:32s} worst pair from 60 s {r["worst_pair_from_60_m"]:.4f} m '
