@@ -79,16 +79,13 @@ def test_graph_and_batch_agree_event_for_event(path_run):
         assert {k: graph_stats[k] for k in res.channel_stats[i]} == res.channel_stats[i]
         assert ctrl['inbox_taken'] == graph_stats['delivered'] == graph_stats['inbox_sent']
         p = ctrl['path']
-        # The same gamma; the safety filter's flag 'acted' may differ at a few samples: where
-        # the nominal velocity is scaled to the speed cap, safety.filter_velocity compares
-        # u @ u with cap ** 2 to the last bit, and graph and batch differ in the last bits
-        # (the node's fused float step, scalar.py): a sample flagged on one side only leaves
-        # u unchanged to 1e-12 (measured on this run: 46 such of 1201 for uuv_4 in the
-        # batch), so what the filter does agrees (states, events, wrenches below).
+        # The same gamma and the same samples where the safety filter acted: graph and
+        # batch differ in the last bits (the node's fused float step, scalar.py), and the
+        # filter's decisions tolerate that (safety.py: 'acted' only if u moved beyond
+        # 1e-9 m/s, the cap within a relative 1e-9; before, 3 of 1201 flags differed here).
         assert abs(p['gamma'] - st['gamma'][i - 1]) < 1e-9
         assert p['safety_samples'] == sc.n_samples
-        batch_acted = round(st['safety_acted_share'][i - 1] * sc.n_samples)
-        assert abs(p['safety_acted'] - batch_acted) <= 0.01 * sc.n_samples
+        assert p['safety_acted'] == round(st['safety_acted_share'][i - 1] * sc.n_samples)
         # One scan every 1 / 5 Hz, each taken (the last sample's scan serves no step).
         assert p['contacts_taken'] == graph_stats['contacts_sent'] == (sc.n_samples - 2) // 20 + 1
         for c, m in p['causes'].items():
@@ -149,7 +146,7 @@ def test_analyze_bag_reports_the_coordination_and_the_separation(path_run, tmp_p
         v = c['vehicles'][f'uuv_{i}']
         assert v['broadcast_causes'] == _report(out, f'uuv_{i}_controller')['path']['causes']
         assert abs(v['safety_acted_share'] - res.coordination_stats['safety_acted_share'][i - 1]) \
-            <= 0.01
+            < 1e-12
     proc = run(['python', str(REPO / 'scripts' / 'analyze_bag.py'), str(out)])
     assert proc.returncode == 0, proc.stderr
     assert 'coordinated path following' in proc.stdout and 'safety acted' in proc.stdout
