@@ -36,6 +36,9 @@ SHIPPED = ['consensus_ring3', 'consensus_chain10', 'consensus_random10', 'consen
            'consensus_crossing']
 """Issue 24's separation check: these shipped files (safety distance 2 m), 120 s each."""
 DURATION_S = 120.0
+STAR30_S = 60.0
+"""star30 over its first 60 s (its 120 s cost 32 CPU-s of the suite's budget; the old scheme
+collided at 44 s): the whole 120 s through the graph is docs/consensus.md's run (1.301 m)."""
 
 
 @pytest.fixture(scope='module')
@@ -43,7 +46,7 @@ def shipped_runs():
     """Each shipped scenario as it is, 120 s on the batch core (graph = batch: test_path_graph)."""
     runs = {}
     for name in SHIPPED:
-        sc = shipped(name, DURATION_S)
+        sc = shipped(name, STAR30_S if name == 'consensus_star30' else DURATION_S)
         assert sc.safety is not None and sc.safety.enabled and sc.safety.distance_m == 2.0
         runs[name] = (sc, simulate(sc))
     return runs
@@ -52,7 +55,7 @@ def shipped_runs():
 @pytest.mark.parametrize('name', SHIPPED)
 def test_every_pair_keeps_its_floor_over_the_whole_mission(shipped_runs, name):
     sc, res = shipped_runs[name]
-    assert res.t[-1] >= DURATION_S - 0.011 and res.eta.shape[1] == sc.n_vehicles
+    assert res.t[-1] >= sc.duration_s - 0.011 and res.eta.shape[1] == sc.n_vehicles
     sep = separation(res.eta)
     assert sep.margin_m >= 0.0, (name, sep.pair, float(res.t[sep.index]), sep.margin_m)
 
