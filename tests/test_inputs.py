@@ -41,7 +41,8 @@ def test_consensus_scenarios_load(name):
     sc = load_scenario(REPO / 'scenarios' / f'{name}.yaml')
     assert sc.name == name and sc.communication is not None
     assert sc.gains.trigger == 'robust' and sc.gains.k0 == (6.0, 6.0, 6.0)
-    assert sc.n_vehicles == int(''.join(ch for ch in name if ch.isdigit()))
+    digits = ''.join(ch for ch in name if ch.isdigit())
+    assert sc.n_vehicles == (int(digits) if digits else {'consensus_crossing': 4}[name])
     assert list(sc.communication.pinned) == [1]
 
 
