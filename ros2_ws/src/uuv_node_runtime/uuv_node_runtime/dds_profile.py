@@ -116,6 +116,21 @@ def profile_xml(lease_s: float, heartbeat_s: float | None = None,
 """
 
 
+def _setting(env, name: str, lo: float, hi: float, unit: str,
+             default: float | None = None) -> float | None:
+    """Return the number ``env[name]`` in [lo, hi] (``default`` when unset); ValueError (one line)."""
+    raw = env.get(name, '')
+    try:
+        value = float(raw) if raw else default
+    except ValueError:
+        value = math.nan
+    if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+        unset = '' if default is not None else ' (or unset)'
+        span = ', '.join(f'{b:g}'.replace('e+0', 'e') for b in (lo, hi))
+        raise ValueError(f'{name} = {raw[:40]!r}: allowed a number of {unit} in [{span}]{unset}')
+    return value
+
+
 def apply(environ=None) -> str | None:
     """
     Point Fast DDS at the project's profile before ``rclpy.init``; return its path.
@@ -126,29 +141,9 @@ def apply(environ=None) -> str | None:
     env = os.environ if environ is None else environ
     if any(env.get(k) for k in PROFILE_ENVS):
         return None
-    raw = env.get(LEASE_ENV, '')
-    try:
-        lease = float(raw) if raw else DEFAULT_LEASE_S
-    except ValueError:
-        lease = math.nan
-    if not (math.isfinite(lease) and 1.0 <= lease <= 1e6):
-        raise ValueError(f'{LEASE_ENV} = {raw[:40]!r}: allowed a number of seconds in [1, 1e6]')
-    raw_hb = env.get(HEARTBEAT_ENV, '')
-    try:
-        heartbeat = float(raw_hb) if raw_hb else None
-    except ValueError:
-        heartbeat = math.nan
-    if heartbeat is not None and not (math.isfinite(heartbeat) and 0.001 <= heartbeat <= 10.0):
-        raise ValueError(f'{HEARTBEAT_ENV} = {raw_hb[:40]!r}: allowed a number of seconds in '
-                         '[0.001, 10] (or unset)')
-    raw_shm = env.get(SHM_ENV, '')
-    try:
-        shm = float(raw_shm) if raw_shm else None
-    except ValueError:
-        shm = math.nan
-    if shm is not None and not (math.isfinite(shm) and 0.5 <= shm <= 1024.0):
-        raise ValueError(f'{SHM_ENV} = {raw_shm[:40]!r}: allowed a number of MB in [0.5, 1024] '
-                         '(or unset)')
+    lease = _setting(env, LEASE_ENV, 1.0, 1e6, 'seconds', DEFAULT_LEASE_S)
+    heartbeat = _setting(env, HEARTBEAT_ENV, 0.001, 10.0, 'seconds')
+    shm = _setting(env, SHM_ENV, 0.5, 1024.0, 'MB')
     text = profile_xml(lease, heartbeat, shm)
     tag = '' if heartbeat is None else f'_hb{int(round(heartbeat * 1e3))}ms'
     tag += '' if shm is None else f'_shm{int(round(shm * 1024))}k'
