@@ -10,6 +10,7 @@ pytest-xdist workers (pytest.ini); a test marked ``exclusive`` runs with no othe
 from __future__ import annotations
 
 import contextlib
+from dataclasses import replace
 import fcntl
 import os
 from pathlib import Path
@@ -138,6 +139,26 @@ def worker_domain():
 
 def run_fleet_cmd(*args: str) -> list[str]:
     return [sys.executable, str(REPO / 'scripts' / 'run_fleet.py'), *args]
+
+
+def graph_and_batch(folder: Path, name: str, text: str, duration: float, salt: int):
+    """
+    Run the scenario ``text`` (written to ``folder/name.yaml``) through the graph and the batch.
+
+    Return (bag folder, the scenario cut to ``duration``, the batch core's result); the graph
+    run must exit 0.
+    """
+    from uuv_bringup.sim.batch import simulate
+    from uuv_ft_controller.scenario import load_scenario
+
+    path = folder / f'{name}.yaml'
+    path.write_text(text)
+    out = folder / 'bag'
+    proc = run(run_fleet_cmd('--scenario', str(path), '--duration', str(duration), '--out',
+                             str(out), '--quiet'), env_with_domain(domain_for(salt)))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    scenario = replace(load_scenario(path), duration_s=duration)
+    return out, scenario, simulate(scenario)
 
 
 # Missions run once per session and shared (the fixture shared_run) by the tests that need that

@@ -16,8 +16,8 @@ import json
 import signal
 import sys
 
-from conftest import (domain_for, env_with_domain, mission_started, REPO, run, run_fleet_cmd,
-                      start_fleet, wait_for)
+from conftest import (domain_for, env_with_domain, graph_and_batch, mission_started, REPO, run,
+                      run_fleet_cmd, start_fleet, wait_for)
 import numpy as np
 import pytest
 from uuv_bringup.analysis import bag_analysis
@@ -46,14 +46,8 @@ DURATION = 8.0
 
 @pytest.fixture(scope='module')
 def lossy_run(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp('consensus')
-    sc = tmp / 'lossy4.yaml'
-    sc.write_text(LOSSY)
-    out = tmp / 'bag'
-    proc = run(run_fleet_cmd('--scenario', str(sc), '--duration', str(DURATION), '--out',
-                             str(out), '--quiet'), env_with_domain(domain_for(1201)))
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    res = simulate(replace(load_scenario(sc), duration_s=DURATION))
+    out, _, res = graph_and_batch(tmp_path_factory.mktemp('consensus'), 'lossy4', LOSSY,
+                                  DURATION, 1201)
     return out, res
 
 

@@ -9,15 +9,12 @@ vehicle knows: run once through the graph and once by the batch core (issue 24).
 
 from __future__ import annotations
 
-from dataclasses import replace
 import json
 
-from conftest import domain_for, env_with_domain, REPO, run, run_fleet_cmd
+from conftest import graph_and_batch, REPO, run
 import numpy as np
 import pytest
 from uuv_bringup.analysis import bag_analysis, consensus_metrics
-from uuv_bringup.sim.batch import simulate
-from uuv_ft_controller.scenario import load_scenario
 from uuv_ft_controller.slice import SLICE_KEYS
 
 CROSSING4 = """name: consensus_path_crossing4
@@ -50,15 +47,8 @@ DURATION = 12.0
 
 @pytest.fixture(scope='module')
 def path_run(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp('path_consensus')
-    sc = tmp / 'crossing4.yaml'
-    sc.write_text(CROSSING4)
-    out = tmp / 'bag'
-    proc = run(run_fleet_cmd('--scenario', str(sc), '--duration', str(DURATION), '--out',
-                             str(out), '--quiet'), env_with_domain(domain_for(1241)))
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    scenario = replace(load_scenario(sc), duration_s=DURATION)
-    return out, scenario, simulate(scenario)
+    return graph_and_batch(tmp_path_factory.mktemp('path_consensus'), 'crossing4', CROSSING4,
+                           DURATION, 1241)
 
 
 def _report(out, name):
