@@ -32,6 +32,11 @@ def test_paper_scenarios_load(name):
     )
 
 
+TEAM = {'consensus_ring3': 3, 'consensus_chain10': 10, 'consensus_random10': 10,
+        'consensus_star30': 30, 'consensus_crossing': 4}
+"""The shipped consensus scenarios and their teams (a new file must be added here)."""
+
+
 @pytest.mark.parametrize(
     'name',
     sorted(p.stem for p in (REPO / 'scenarios').glob('consensus_*.yaml')),
@@ -41,8 +46,7 @@ def test_consensus_scenarios_load(name):
     sc = load_scenario(REPO / 'scenarios' / f'{name}.yaml')
     assert sc.name == name and sc.communication is not None
     assert sc.gains.trigger == 'robust' and sc.gains.k0 == (6.0, 6.0, 6.0)
-    digits = ''.join(ch for ch in name if ch.isdigit())
-    assert sc.n_vehicles == (int(digits) if digits else {'consensus_crossing': 4}[name])
+    assert sc.n_vehicles == TEAM[name]
     assert list(sc.communication.pinned) == [1]
 
 
