@@ -118,7 +118,7 @@ def profile_xml(lease_s: float, heartbeat_s: float | None = None,
 
 def _setting(env, name: str, lo: float, hi: float, unit: str,
              default: float | None = None) -> float | None:
-    """Return the number ``env[name]`` in [lo, hi] (``default`` when unset); ValueError (one line)."""
+    """Return the number env[name] in [lo, hi] (default when unset); ValueError (one line)."""
     raw = env.get(name, '')
     try:
         value = float(raw) if raw else default
