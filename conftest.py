@@ -165,10 +165,10 @@ def graph_and_batch(folder: Path, name: str, text: str, duration: float, salt: i
 # very mission and only read what it leaves: each graph run costs some 5 s of wall clock
 # however short, as the plant watches the DDS graph for runguard.GRAPH_WATCH_S from its start.
 LOCKSTEP_RUN = ('--duration', '4')
-"""The paper scenario, default mode (one process per controller, lockstep, recording on):
+"""The paper scenario, default mode (the 3 controllers composed, lockstep, recording on):
 test_graph.py, test_modes.py (the default mode), test_faults.py (one of two identical runs)."""
-COMPOSE_RUN = ('--duration', '3', '--compose')
-"""The paper scenario, composed controllers, recording on: test_modes.py (the compose mode),
+SEPARATE_RUN = ('--duration', '3', '--separate')
+"""The paper scenario, one process per controller, recording on: test_modes.py (the separate mode),
 test_isolation.py (the run alone that two runs in one domain are compared with)."""
 NO_RECORD_RUN = ('--duration', '2', '--no-record')
 """The paper scenario, default mode, recording off: test_modes.py (the no-record mode, and the

@@ -381,8 +381,7 @@ def test_disk_filled_by_another_writer_names_every_node(small_disk, tmp_path, ro
     _no_traceback(done, out)
     lines = stderr.strip().splitlines()
     assert RECORDER_LINE.match(lines[-1]), lines
-    for node in ('/plant', '/reference', '/uuv_1/controller', '/uuv_2/controller',
-                 '/uuv_3/controller'):
+    for node in ('/plant', '/reference', '/controllers'):  # the default at 3: composed
         mine = [ln for ln in lines if ln.startswith(f'run_fleet: {node}: ')]
         assert len(mine) == 1 and 'disk full: cannot write its report' in mine[0], lines
         assert ENOSPC_TEXT in mine[0]

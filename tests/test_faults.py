@@ -41,7 +41,7 @@ def test_signal_stops_every_child_and_leaves_a_readable_bag(sig, tmp_path, ros_e
     _wait_for(lambda: _mission_started(out), 120, 'the mission to start')
     time.sleep(1.0)
     kids = _children(proc.pid)
-    assert len(kids) >= 6  # recorder, reference, 3 controllers, plant
+    assert len(kids) >= 4  # recorder, reference, the composed controllers, plant
     t0 = time.monotonic()
     proc.send_signal(sig)
     proc.wait(timeout=10)
@@ -88,7 +88,8 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
     """
     needle, status, head = KILLS[kind]
     out = tmp_path / 'run'
-    proc = _start(['--duration', '10', '--ack-timeout', '3', '--quiet'], ros_env, out)
+    layout = ['--separate'] if kind == 'controller' else []  # one controller's own process
+    proc = _start(['--duration', '10', '--ack-timeout', '3', '--quiet', *layout], ros_env, out)
     _wait_for(lambda: _mission_started(out), 120, 'the mission to start')
     time.sleep(0.5)
     os.kill(_node_pid(proc, needle), signal.SIGKILL)
@@ -263,7 +264,7 @@ def test_corrupt_messages_are_rejected_counted_and_never_used(tmp_path, ros_env)
     env = dict(ros_env, UUV_TEST_FAULTS='uuv_1:wrench_nan@1.0,uuv_1:wrench_huge@1.5,'
                'uuv_2:odom_inf@2.0')
     proc = run([sys.executable, str(HERE / 'faulty_fleet.py'), '--duration', '4', '--out',
-                str(out), '--quiet'], env)
+                str(out), '--quiet', '--separate'], env)  # faulty_controller: one per process
     assert proc.returncode == 0, proc.stderr
     plant = json.loads((out / 'reports' / 'plant.json').read_text())
     assert plant['rejected_wrenches'] == 2  # NaN and 1e9 N

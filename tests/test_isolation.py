@@ -15,7 +15,7 @@ import subprocess
 import sys
 import time
 
-from conftest import COMPOSE_RUN, env_with_domain, REPO, run, run_fleet_cmd
+from conftest import env_with_domain, REPO, run, run_fleet_cmd, SEPARATE_RUN
 from conftest import mission_started as _mission_started
 from conftest import start_fleet as _start
 from conftest import wait_for as _wait_for
@@ -191,10 +191,10 @@ def test_two_runs_in_one_user_set_domain_never_both_succeed_with_mixed_data(
     Each is to the other what a run on another machine is. Whatever the timing, they may not
     both end with status 0; a run that does end with 0 has the bag of the same mission run
     alone, and one that does not ends with status 6, one line, and a bag marked suspect.
-    The run alone is the session's run of conftest.COMPOSE_RUN (test_modes.py reads it too).
+    The run alone is the session's run of conftest.SEPARATE_RUN (test_modes.py reads it too).
     """
-    args = list(COMPOSE_RUN)
-    proc, alone = shared_run(*COMPOSE_RUN)
+    args = list(SEPARATE_RUN)
+    proc, alone = shared_run(*SEPARATE_RUN)
     assert proc.returncode == 0, proc.stderr
     expected = _sequences(alone)
     procs = []

@@ -16,7 +16,6 @@ import subprocess
 import time
 
 from conftest import (
-    COMPOSE_RUN,
     domain_for,
     env_with_domain,
     kill_controller,
@@ -27,6 +26,7 @@ from conftest import (
     run,
     run_fleet_cmd,
     samples_of,
+    SEPARATE_RUN,
     start_fleet,
     wait_for,
 )
@@ -49,14 +49,14 @@ def _report(out: Path, name: str) -> dict:
     return json.loads((out / 'reports' / f'{name}.json').read_text())
 
 
-@pytest.mark.parametrize('mode', ['default', 'compose',
+@pytest.mark.parametrize('mode', ['default', 'separate',
                                   pytest.param('real-time', marks=pytest.mark.exclusive),
                                   'no-record'])
 def test_every_launcher_mode_runs_a_short_mission(mode, request, shared_run):
     """
     Each mode's short mission, checked alike: the session's run of that mission, shared.
 
-    default, compose, no-record: conftest.LOCKSTEP_RUN (4 s), COMPOSE_RUN (3 s), NO_RECORD_RUN
+    default, separate, no-record: conftest.LOCKSTEP_RUN (4 s), SEPARATE_RUN (3 s), NO_RECORD_RUN
     (2 s), which other tests read too; real-time: the 5 s run at rate factor 1 of the fixture
     real_time_runs below. Every check is on the run's own sample count, so the length of each
     mission does not matter to them.
@@ -65,7 +65,8 @@ def test_every_launcher_mode_runs_a_short_mission(mode, request, shared_run):
         proc, out, _ = request.getfixturevalue('real_time_runs')['1']
         args = REAL_TIME_RUN
     else:
-        args = {'default': LOCKSTEP_RUN, 'compose': COMPOSE_RUN, 'no-record': NO_RECORD_RUN}[mode]
+        args = {'default': LOCKSTEP_RUN, 'separate': SEPARATE_RUN,
+                'no-record': NO_RECORD_RUN}[mode]
         proc, out = shared_run(*args)
     assert proc.returncode == 0, proc.stderr
     assert 'update ratio' in proc.stdout and 'uuv_3' in proc.stdout
@@ -198,7 +199,8 @@ def test_real_time_dead_controller_is_noticed_and_named(tmp_path, ros_env):
     The heartbeat stops, the vehicle gets zero thrust, the run exits 3.
     """
     out = tmp_path / 'bag'
-    proc = start_fleet(['--real-time', '--duration', '6', '--ack-timeout', '3'], ros_env, out)
+    proc = start_fleet(['--real-time', '--duration', '6', '--ack-timeout', '3', '--separate'],
+                       ros_env, out)
     wait_for(lambda: mission_started(out), 120, 'the mission to start')
     kill_controller(proc, 'uuv_2')
     _, stderr = proc.communicate(timeout=120)

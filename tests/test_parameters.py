@@ -262,7 +262,7 @@ def test_raising_L_mid_run_is_validated_recorded_and_cuts_the_event_rate(tmp_pat
         'set_param: /uuv_9/controller: not found within 2 s on ROS_DOMAIN_ID=')
     # The sample the change took effect at: the controller logs how many it had handled
     # (lockstep: every sample from t = 0, so the next one is at N dt).
-    log = (out / 'logs' / 'uuv_1_controller.log').read_text()
+    log = (out / 'logs' / 'controllers.log').read_text()  # composed: the default at 3
     handled = [int(n) for n in re.findall(r'gains\.L = 100\.0: from the next sample on '
                                           r'\((\d+) handled\)', log)]
     assert len(handled) == 1, log[-2000:]

@@ -95,7 +95,7 @@ def test_a_paused_recorder_pauses_the_mission_and_the_bag_is_whole(tmp_path, ros
 
 def test_a_controller_paused_15_s_with_ack_timeout_60_completes(tmp_path, ros_env, unpaused):
     code, _, stderr, out = paused_run(tmp_path, ros_env, '__ns:=/uuv_2', 15.0,
-                                      '--ack-timeout', '60')
+                                      '--ack-timeout', '60', '--separate')
     assert code == 0, stderr
     assert 'foreign' not in stderr and 'dead' not in stderr
     assert _sequences(out) == unpaused

@@ -32,7 +32,7 @@ def _fleet(argv: list[str], sc=PAPER):
 
 
 def test_the_whole_graph_in_start_order():
-    sc, plan = _fleet([])
+    sc, plan = _fleet(['--separate'])
     assert [n.name for n in plan.nodes] == ['recorder', 'reference', 'uuv_1/controller',
                                             'uuv_2/controller', 'uuv_3/controller', 'plant']
     assert [n.role for n in plan.nodes] == ['recorder', 'reference', 'controller', 'controller',
@@ -101,6 +101,9 @@ def test_compose_starts_one_process_for_every_controller():
     (10, [], 1),
     (10, ['--separate'], 10),
     (2, ['--compose'], 1),
+    (3, [], 1),
+    (3, ['--separate'], 3),
+    (1, [], 1),
 ])
 def test_the_team_size_decides_composition_unless_told(n, argv, processes):
     _, plan = _fleet(argv, PAPER.with_vehicles(n))

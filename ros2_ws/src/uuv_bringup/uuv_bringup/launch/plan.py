@@ -26,12 +26,12 @@ __all__ = ['LaunchSettings', 'NodeSpec', 'LaunchPlan', 'FleetOptions', 'ViewOpti
            'START_MARGIN_S', 'IDLE_MARGIN_S',
            'CONTROLLER_MODULE', 'RUN_FOLDERS', 'COMPOSE_FROM_VEHICLES', 'composed']
 
-COMPOSE_FROM_VEHICLES = 4
+COMPOSE_FROM_VEHICLES = 2
 """Teams of this many vehicles or more run their controllers composed (one process, one node per
-vehicle) unless ``--separate``: measured in docs/speed.md (round four), a composed process
-costs about half the CPU per sample from 3 vehicles on; up to 3 (the paper's team, and what the
-fault and stall tests exercise) each controller keeps its own process, so one that dies or
-stalls takes only its vehicle with it."""
+vehicle) unless ``--separate``: measured in docs/speed.md (round five), a composed process
+costs about two thirds of the CPU per graph run at 3 vehicles and half from 10 on. ``--separate``
+gives each controller its own process, so one that dies or stalls takes only its vehicle with
+it (what the fault and stall tests exercise)."""
 DEFAULT_ACK_TIMEOUT_S = 5.0
 """The plant's silence timeout (s) before it declares a controller dead."""
 DEFAULT_RECORDER_TIMEOUT_S = 60.0
