@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections import Counter
 import json
+import os
 from pathlib import Path
 import signal
 import subprocess
@@ -82,6 +83,8 @@ def test_every_launcher_mode_runs_a_short_mission(mode, request, shared_run):
     plant = _report(out, 'plant')
     assert plant['status'] == 'completed' and plant['samples'] == samples
     assert plant['mode'] == ('real_time' if real_time else 'lockstep')
+    # launch.plan.REAL_TIME_NICE: raised in real time where allowed (root: these tests)
+    assert plant['niceness'] == (-10 if real_time and os.geteuid() == 0 else 0)
     resp = plant['controller_response_ms']
     if real_time:  # no acknowledgements without --measure-response
         assert resp['count'] == 0 and plant['acknowledged_vehicle_samples'] == 0

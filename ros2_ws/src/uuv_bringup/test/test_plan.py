@@ -173,3 +173,13 @@ def test_the_join_plan():
     assert join.params == {'out': '/nowhere/.run.x/scenario.json', 'timeout_s': 60.0}
     assert P.join_plan(WORK, ENV, 'r1', 5).nodes[0].params['run_id'] == 'r1'
     assert plan.folders == P.RUN_FOLDERS and not plan.files
+
+
+@pytest.mark.parametrize('argv', [[], ['--separate']])
+def test_real_time_raises_the_plant_and_the_controllers_only(argv):
+    _, lockstep = _fleet(argv)
+    assert {n.nice for n in lockstep.nodes} == {0}
+    _, rt = _fleet(['--real-time', *argv])
+    nice = {n.role: n.nice for n in rt.nodes}
+    assert nice == {'recorder': 0, 'reference': 0, 'controller': -5, 'plant': -10}
+    assert nice == {r: P.nice_for(r, lockstep=False) for r in nice}

@@ -8,6 +8,7 @@ the work folder moved into the run folder.
 
 from __future__ import annotations
 
+from dataclasses import replace
 import os
 from pathlib import Path
 import signal
@@ -109,3 +110,33 @@ def test_a_signal_stops_every_node_and_gives_its_status(tmp_path, sig, status):
     assert said == [f'run_fleet: {signal.Signals(sig).name} received, stopping every node']
     assert all(_stopped(c, out) for c in end.children)  # the viewer at the very end
     assert signal.getsignal(sig) is handler  # the launcher's own handler is back
+
+
+def test_a_node_gets_the_niceness_its_spec_asks_for(tmp_path):
+    """Every thread of the process (it asks before exec); nothing said when granted."""
+    if os.geteuid() != 0:
+        pytest.skip('raising a priority needs root or CAP_SYS_NICE')
+    seen = {}
+
+    def look(sup):
+        (c,) = sup.children
+        seen['nice'] = os.getpriority(os.PRIO_PROCESS, c.proc.pid)
+        seen['refused'] = c.nice_refused
+
+    spec = replace(_node('plant', 'plant', run_s=0.5), nice=-4)
+    end, said, _ = _run(tmp_path, [spec], during=look)
+    assert seen == {'nice': -4, 'refused': False} and end.plant_code == 0
+    assert not any('priority' in s for s in said)
+
+
+def test_a_niceness_refused_is_said_and_the_run_goes_on(tmp_path, monkeypatch):
+    """Without CAP_SYS_NICE os.nice raises in the child: it runs at 0, the run says so."""
+    def refuse(_inc):
+        raise PermissionError(1, 'Operation not permitted')
+
+    monkeypatch.setattr(os, 'nice', refuse)  # the forked child runs the patched os.nice
+    spec = replace(_node('plant', 'plant', run_s=0.5), nice=-10)
+    end, said, _ = _run(tmp_path, [spec])
+    assert end.plant_code == 0
+    assert said == ['run_fleet: note: plant at normal priority (raising it needs root or '
+                    'CAP_SYS_NICE): real time may lag under load'], said

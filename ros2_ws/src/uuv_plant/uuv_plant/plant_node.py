@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 import sys
 import time
@@ -404,6 +405,7 @@ class PlantNode(Node):
             else self.k * self.dt / max(self.wall_last - self.wall0, 1e-9),
             'subscribers_at_start': self.subscribers_at_start,
             'mode': 'lockstep' if self.lockstep else 'real_time',
+            'niceness': os.getpriority(os.PRIO_PROCESS, 0),  # launch.plan.REAL_TIME_NICE
             'rate_factor': None if self.lockstep else self.rate_factor,
             'worst_lag_s': None if self.lockstep or self.wall0 is None else self.worst_lag_s,
             'late_samples': None if self.lockstep or self.wall0 is None else self.late_samples,

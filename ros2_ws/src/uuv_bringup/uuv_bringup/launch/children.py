@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections import deque
 import ctypes
+import os
 from pathlib import Path
 import signal
 import subprocess
@@ -29,12 +30,31 @@ TAIL_LINES = 50
 """Lines of each node's output (status lines aside) the launcher keeps in memory."""
 
 
+def _niceness(pid: int) -> int | None:
+    try:
+        return os.getpriority(os.PRIO_PROCESS, pid)
+    except OSError:  # already gone
+        return None
+
+
 def _pdeathsig():
     try:
         libc = ctypes.CDLL('libc.so.6', use_errno=True)
         libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except OSError:
         pass
+
+
+def _start_hook(nice: int):
+    """What the child runs before exec: PR_SET_PDEATHSIG, then ``nice`` if allowed."""
+    def hook() -> None:
+        _pdeathsig()
+        if nice:
+            try:
+                os.nice(nice)
+            except OSError:  # no CAP_SYS_NICE: the run goes on at 0 (Child.nice_refused)
+                pass
+    return hook
 
 
 def _write_all(f, data: bytes) -> None:
@@ -68,6 +88,7 @@ class Child:
         on_status=None,
         pre_args: list[str] | None = None,
         role: str = '',
+        nice: int = 0,
     ) -> None:
         self.name = name
         self.role = role  # what it is to the supervisor (launch.plan.ROLES)
@@ -93,8 +114,9 @@ class Child:
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
-            preexec_fn=_pdeathsig,
+            preexec_fn=_start_hook(nice),
         )
+        self.nice_refused = bool(nice) and _niceness(self.proc.pid) != nice
         self._reader = threading.Thread(target=self._pump, name=f'{name} output', daemon=True)
         self._reader.start()
 

@@ -24,7 +24,8 @@ __all__ = ['LaunchSettings', 'NodeSpec', 'LaunchPlan', 'FleetOptions', 'ViewOpti
            'fleet_plan', 'join_plan', 'joined_plan', 'controller_params', 'ROLES',
            'DEFAULT_ACK_TIMEOUT_S', 'DEFAULT_RECORDER_TIMEOUT_S', 'DEFAULT_READY_TIMEOUT_S',
            'START_MARGIN_S', 'IDLE_MARGIN_S',
-           'CONTROLLER_MODULE', 'RUN_FOLDERS', 'COMPOSE_FROM_VEHICLES', 'composed']
+           'CONTROLLER_MODULE', 'RUN_FOLDERS', 'COMPOSE_FROM_VEHICLES', 'composed',
+           'REAL_TIME_NICE', 'nice_for']
 
 COMPOSE_FROM_VEHICLES = 2
 """Teams of this many vehicles or more run their controllers composed (one process, one node per
@@ -32,6 +33,19 @@ vehicle) unless ``--separate``: measured in docs/speed.md (round five), a compos
 costs about two thirds of the CPU per graph run at 3 vehicles and half from 10 on. ``--separate``
 gives each controller its own process, so one that dies or stalls takes only its vehicle with
 it (what the fault and stall tests exercise)."""
+REAL_TIME_NICE = MappingProxyType({'plant': -10, 'controller': -5})
+"""In real time, the niceness (Linux ``nice``) each role's process asks for; the recorder, the
+reference and the viewer stay at 0. The plant keeps the wall clock and the controllers answer
+it before the recorder, which has its history and flow control to catch up with: measured in
+docs/speed.md (round five), 10 vehicles at x1 went from 1-10 % of the samples late to none.
+Raising a priority needs root or CAP_SYS_NICE; without it the run goes on at 0 and says so."""
+
+
+def nice_for(role: str, lockstep: bool) -> int:
+    """The niceness a node of ``role`` asks for: :data:`REAL_TIME_NICE` in real time, else 0."""
+    return 0 if lockstep else REAL_TIME_NICE.get(role, 0)
+
+
 DEFAULT_ACK_TIMEOUT_S = 5.0
 """The plant's silence timeout (s) before it declares a controller dead."""
 DEFAULT_RECORDER_TIMEOUT_S = 60.0
@@ -91,6 +105,8 @@ class NodeSpec:
     namespace: str | None = None
     args: tuple[str, ...] = ()
     """Arguments before ``--ros-args`` (``--composed``)."""
+    nice: int = 0
+    """The niceness its process asks for at start (:func:`nice_for`)."""
 
 
 @dataclass(frozen=True)
@@ -172,18 +188,20 @@ def _controllers(sc: Scenario, work: Path, env: Mapping[str, str], compose: bool
     """Return the controller nodes: ``only`` None the whole fleet here, else a joined host's."""
     params = controller_params(sc, joined=only is not None)
     slices, reports = work / 'slices', work / 'reports'
+    nice = nice_for('controller', params['lockstep'])
     if composed(sc.n_vehicles if only is None else len(only), compose):
         extra = {} if only is None else {'only': ','.join(map(str, only))}
         return (NodeSpec('controllers', CONTROLLER_MODULE, 'controller', {
             **params, 'slice_dir': str(slices),
             'vehicles': sc.n_vehicles if only is None else max(only), **extra,
-            'report_dir': str(reports)}, env, args=('--composed',)),)
+            'report_dir': str(reports)}, env, args=('--composed',), nice=nice),)
     out = []
     for i in only or range(1, sc.n_vehicles + 1):
         vn = names.vehicle_name(i)
         out.append(NodeSpec(f'{vn}/controller', CONTROLLER_MODULE, 'controller', {
             **params, 'slice': str(slices / f'{vn}_slice.json'), 'vehicle_index': i,
-            'report': str(reports / f'{vn}_controller.json')}, env, namespace='/' + vn))
+            'report': str(reports / f'{vn}_controller.json')}, env, namespace='/' + vn,
+            nice=nice))
     return tuple(out)
 
 
@@ -220,7 +238,7 @@ def fleet_plan(sc: Scenario, o: FleetOptions) -> LaunchPlan:
         'scenario': scenario, 'lockstep': s.lockstep, 'record': s.record,
         'rate_factor': o.rate_factor, 'ack_timeout_s': s.ack_timeout_s,
         'ready_timeout_s': s.ready_timeout_s, 'recorder_timeout_s': float(o.recorder_timeout_s),
-        'report': str(reports / 'plant.json')}, o.env))
+        'report': str(reports / 'plant.json')}, o.env, nice=nice_for('plant', s.lockstep)))
     files = {'scenario.json': sc.to_dict(), **_slice_files(sc, range(1, sc.n_vehicles + 1))}
     return LaunchPlan(tuple(nodes), MappingProxyType(files), RUN_FOLDERS)
 

@@ -101,9 +101,13 @@ class Supervisor:
             c = Child(spec.name, spec.module, dict(spec.params), dict(spec.env),
                       self.work / 'logs', namespace=spec.namespace,
                       on_status=(on_status or {}).get(spec.role), pre_args=list(spec.args),
-                      role=spec.role)
+                      role=spec.role, nice=spec.nice)
             self.children.append(c)
             started.append(c)
+        refused = [c.name for c in started if c.nice_refused]
+        if refused:
+            self.say(f'run_fleet: note: {", ".join(refused)} at normal priority (raising it '
+                     'needs root or CAP_SYS_NICE): real time may lag under load')
         return started
 
     def _stop_all(self, timeout: float, first: Child | None = None) -> None:
