@@ -10,6 +10,7 @@ are there and the numbers are positive.
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 from conftest import domain_for, env_with_domain, REPO, run
@@ -58,6 +59,7 @@ def test_bench_json_keys_and_positive_numbers(bench_quick):
     (rt,) = res['real_time']
     assert rt['vehicles'] == 3 and rt['exit_status'] == 0 and rt['samples'] == 201
     assert rt['worst_lag_s'] >= 0 and rt['mission_wall_s'] >= 2.0 * 0.999
+    assert rt['plant_niceness'] == (-10 if os.geteuid() == 0 else 0)  # plan.REAL_TIME_NICE
     rows = {(r['vehicles'], r['compose']): r for r in res['graph']}
     assert set(rows) == {(3, False), (10, True)}
     for r in rows.values():

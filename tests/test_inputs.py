@@ -289,3 +289,13 @@ def test_an_internal_error_is_one_line_and_exit_1_never_2(monkeypatch, capsys, t
     monkeypatch.setenv('UUV_DEBUG', '1')
     with pytest.raises(RuntimeError):
         launcher.main(['--duration', '1'])
+
+
+def test_run_fleet_refuses_a_bad_priority_setting(tmp_path, ros_env):
+    """UUV_REAL_TIME_NICE (launch.plan): off or unset, anything else one line and status 2."""
+    out = tmp_path / 'bag'
+    proc = subprocess.run(run_fleet_cmd('--real-time', '--out', str(out)), capture_output=True,
+                          text=True, env=dict(ros_env, UUV_REAL_TIME_NICE='high'), timeout=60)
+    assert proc.returncode == 2 and not out.exists()
+    assert proc.stderr == ("run_fleet: UUV_REAL_TIME_NICE = 'high': allowed off (or unset: the "
+                           'plant and the controllers raised in real time)\n')

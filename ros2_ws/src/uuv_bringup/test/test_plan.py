@@ -183,3 +183,9 @@ def test_real_time_raises_the_plant_and_the_controllers_only(argv):
     nice = {n.role: n.nice for n in rt.nodes}
     assert nice == {'recorder': 0, 'reference': 0, 'controller': -5, 'plant': -10}
     assert nice == {r: P.nice_for(r, lockstep=False) for r in nice}
+
+
+def test_the_measurement_setting_keeps_real_time_at_normal_priority(monkeypatch):
+    monkeypatch.setitem(ENV, P.NICE_ENV, 'off')
+    _, rt = _fleet(['--real-time'])
+    assert {n.nice for n in rt.nodes} == {0}

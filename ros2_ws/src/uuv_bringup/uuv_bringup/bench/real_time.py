@@ -68,6 +68,7 @@ def run_real_time(n: int, duration_s: float, workdir: Path, mode: str = 'default
             'acknowledged_share': None if not rep.get('samples') else round(
                 rep.get('acknowledged_vehicle_samples', 0) / (rep['samples'] * n), 4),
             'gc_pauses': rep.get('gc_pauses'),
+            'plant_niceness': rep.get('niceness'),
             'late_share': None if not rep.get('samples') or rep.get('late_samples') is None
             else round(rep['late_samples'] / rep['samples'], 6),
         }
@@ -113,6 +114,9 @@ def show(rows: list[dict]) -> None:
         line = _cost_line(r)
         if line:
             print(f'   {r["vehicles"]:>3} {r.get("mode", "default"):<8} {line}')
+    nice = sorted({r['plant_niceness'] for r in rows if r.get('plant_niceness') is not None})
+    print(f'   the plant at niceness {", ".join(map(str, nice)) or "-"} (launch.plan.'
+          'REAL_TIME_NICE: -10, the controllers -5; 0: not permitted or UUV_REAL_TIME_NICE=off)')
     print(
         '   lag = wall time a sample was published minus its due time (mission start + k dt);'
         ' late = more than one period (10 ms) late;\n'

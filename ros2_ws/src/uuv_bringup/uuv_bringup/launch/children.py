@@ -46,7 +46,7 @@ def _pdeathsig():
 
 
 def _start_hook(nice: int):
-    """What the child runs before exec: PR_SET_PDEATHSIG, then ``nice`` if allowed."""
+    """Return what the child runs before exec: PR_SET_PDEATHSIG, then ``nice`` if allowed."""
     def hook() -> None:
         _pdeathsig()
         if nice:

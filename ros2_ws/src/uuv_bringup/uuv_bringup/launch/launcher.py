@@ -190,6 +190,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         raise UsageError('--rate-factor needs --real-time')
     if ns.measure_response and not ns.real_time:
         raise UsageError('--measure-response needs --real-time (lockstep always measures)')
+    nice = os.environ.get(launch_plan.NICE_ENV)
+    if nice not in (None, '', 'off'):
+        raise UsageError(f'{launch_plan.NICE_ENV} = {nice[:40]!r}: allowed off (or unset: the '
+                         'plant and the controllers raised in real time)')
     return ns
 
 

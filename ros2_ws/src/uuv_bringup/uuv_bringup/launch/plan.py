@@ -25,7 +25,7 @@ __all__ = ['LaunchSettings', 'NodeSpec', 'LaunchPlan', 'FleetOptions', 'ViewOpti
            'DEFAULT_ACK_TIMEOUT_S', 'DEFAULT_RECORDER_TIMEOUT_S', 'DEFAULT_READY_TIMEOUT_S',
            'START_MARGIN_S', 'IDLE_MARGIN_S',
            'CONTROLLER_MODULE', 'RUN_FOLDERS', 'COMPOSE_FROM_VEHICLES', 'composed',
-           'REAL_TIME_NICE', 'nice_for']
+           'REAL_TIME_NICE', 'NICE_ENV', 'nice_for']
 
 COMPOSE_FROM_VEHICLES = 2
 """Teams of this many vehicles or more run their controllers composed (one process, one node per
@@ -38,12 +38,17 @@ REAL_TIME_NICE = MappingProxyType({'plant': -10, 'controller': -5})
 reference and the viewer stay at 0. The plant keeps the wall clock and the controllers answer
 it before the recorder, which has its history and flow control to catch up with: measured in
 docs/speed.md (round five), 10 vehicles at x1 went from 1-10 % of the samples late to none.
-Raising a priority needs root or CAP_SYS_NICE; without it the run goes on at 0 and says so."""
+Raising a priority needs root or CAP_SYS_NICE; without it the run goes on at 0 and says so.
+Measurement setting: ``UUV_REAL_TIME_NICE=off`` in the launcher's environment keeps every
+process at 0 (docs/speed.md's comparison)."""
+NICE_ENV = 'UUV_REAL_TIME_NICE'
 
 
-def nice_for(role: str, lockstep: bool) -> int:
-    """The niceness a node of ``role`` asks for: :data:`REAL_TIME_NICE` in real time, else 0."""
-    return 0 if lockstep else REAL_TIME_NICE.get(role, 0)
+def nice_for(role: str, lockstep: bool, env: Mapping[str, str] | None = None) -> int:
+    """Return the niceness a node of ``role`` asks for: :data:`REAL_TIME_NICE` in real time."""
+    if lockstep or (env or {}).get(NICE_ENV) == 'off':
+        return 0
+    return REAL_TIME_NICE.get(role, 0)
 
 
 DEFAULT_ACK_TIMEOUT_S = 5.0
@@ -188,7 +193,7 @@ def _controllers(sc: Scenario, work: Path, env: Mapping[str, str], compose: bool
     """Return the controller nodes: ``only`` None the whole fleet here, else a joined host's."""
     params = controller_params(sc, joined=only is not None)
     slices, reports = work / 'slices', work / 'reports'
-    nice = nice_for('controller', params['lockstep'])
+    nice = nice_for('controller', params['lockstep'], env)
     if composed(sc.n_vehicles if only is None else len(only), compose):
         extra = {} if only is None else {'only': ','.join(map(str, only))}
         return (NodeSpec('controllers', CONTROLLER_MODULE, 'controller', {
@@ -238,7 +243,8 @@ def fleet_plan(sc: Scenario, o: FleetOptions) -> LaunchPlan:
         'scenario': scenario, 'lockstep': s.lockstep, 'record': s.record,
         'rate_factor': o.rate_factor, 'ack_timeout_s': s.ack_timeout_s,
         'ready_timeout_s': s.ready_timeout_s, 'recorder_timeout_s': float(o.recorder_timeout_s),
-        'report': str(reports / 'plant.json')}, o.env, nice=nice_for('plant', s.lockstep)))
+        'report': str(reports / 'plant.json')}, o.env,
+        nice=nice_for('plant', s.lockstep, o.env)))
     files = {'scenario.json': sc.to_dict(), **_slice_files(sc, range(1, sc.n_vehicles + 1))}
     return LaunchPlan(tuple(nodes), MappingProxyType(files), RUN_FOLDERS)
 
