@@ -85,10 +85,8 @@ def _abnormal_end(bag, plant, plant_code, dead, died, children) -> tuple[str, in
             ExitCode.DEAD_NODE
     if dead or plant_code == ExitCode.DEAD_CONTROLLER:
         declared = ends.declared_dead(plant.log_path if plant is not None else None)
-        parts = [ends.controller_line(
-            d, ends.how_it_ended(by_name[d.lstrip('/')].proc.returncode)
-            if d.lstrip('/') in by_name and d.lstrip('/') in died else '', declared.get(d), bag)
-            for d in dead or sorted(declared)]
+        parts = [ends.controller_line(d, _how_dead(d, by_name, died), declared.get(d), bag)
+                 for d in dead or sorted(declared)]
         t = ends.last_sample_s(bag)
         return (f'run_fleet: dead controller(s): {"; ".join(parts)}; zero thrust on their '
                 f'vehicles from then on, the mission ran on to t = '
@@ -141,6 +139,17 @@ def _incomplete_bag(bag: Path | None, repdir: Path, rep_plant: dict) -> str:
     return (f'run_fleet: incomplete bag: {total} samples missing in {len(lost)} stream(s) '
             f'from t = {first:.3f} s ({_per_stream(lost)}); '
             f'listed in {bag}/metadata.yaml custom_data.lost_samples')
+
+
+def _how_dead(node: str, by_name: dict, died) -> str:
+    """Return how a dead controller's process ended (its own, or the composed one's; '')."""
+    name = node.lstrip('/')
+    if name in by_name:
+        return ends.how_it_ended(by_name[name].proc.returncode) if name in died else ''
+    composed = by_name.get('controllers')
+    if composed is None or 'controllers' not in died:
+        return ''
+    return f'{ends.how_it_ended(composed.proc.returncode)} (its process /controllers)'
 
 
 def _cause(c: Child) -> str:
