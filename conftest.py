@@ -83,35 +83,53 @@ def pytest_xdist_auto_num_workers(config):
     return (os.cpu_count() or 1) + 1
 
 
+_HELD: list = []
+"""The machine lock this worker still holds alone after an exclusive test whose next test is
+exclusive too (one drain of the other workers for a run of them, not one each)."""
+
+
 @contextlib.contextmanager
-def _machine_share(config, exclusive: bool):
+def _machine_share(config, exclusive: bool, keep: bool = False):
     """
     Hold the machine shared with the other workers, or alone if ``exclusive``.
 
     Two file locks of this test session (a gate and the machine): a test takes the machine
     shared; an exclusive one first closes the gate (no new test starts) and then waits until the
-    running ones end. Without xdist: nothing to share.
+    running ones end. ``keep``: an exclusive test followed by another keeps the machine for it.
+    Without xdist: nothing to share.
     """
     info = getattr(config, 'workerinput', None)
     if info is None:
         yield
         return
-    folder = Path(tempfile.gettempdir()) / f'uuv-pytest-{info["testrunuid"]}'
-    folder.mkdir(exist_ok=True)
-    with open(folder / 'gate', 'a') as gate, open(folder / 'machine', 'a') as machine:
-        fcntl.flock(gate, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
-        fcntl.flock(machine, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
-        fcntl.flock(gate, fcntl.LOCK_UN)
-        try:
-            yield
-        finally:
+    if _HELD and exclusive:  # the previous exclusive test kept it for this one
+        machine = _HELD.pop()
+    else:
+        folder = Path(tempfile.gettempdir()) / f'uuv-pytest-{info["testrunuid"]}'
+        folder.mkdir(exist_ok=True)
+        machine = open(folder / 'machine', 'a')
+        with open(folder / 'gate', 'a') as gate:
+            fcntl.flock(gate, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+            fcntl.flock(machine, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+            fcntl.flock(gate, fcntl.LOCK_UN)
+    try:
+        yield
+    finally:
+        if exclusive and keep:
+            _HELD.append(machine)
+        else:
             fcntl.flock(machine, fcntl.LOCK_UN)
+            machine.close()
+
+
+def _exclusive(item) -> bool:
+    return item is not None and item.get_closest_marker('exclusive') is not None
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item, nextitem):
     """Run each test (set-up, call, tear-down) holding the machine: alone if marked exclusive."""
-    with _machine_share(item.config, item.get_closest_marker('exclusive') is not None):
+    with _machine_share(item.config, _exclusive(item), keep=_exclusive(nextitem)):
         yield
 
 

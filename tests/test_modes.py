@@ -50,9 +50,9 @@ def _report(out: Path, name: str) -> dict:
     return json.loads((out / 'reports' / f'{name}.json').read_text())
 
 
-@pytest.mark.parametrize('mode', ['default', 'separate',
-                                  pytest.param('real-time', marks=pytest.mark.exclusive),
-                                  'no-record'])
+@pytest.mark.parametrize('mode', ['default', 'separate', 'no-record',  # real time last: it,
+                                  # and the two exclusive tests below drain the others once
+                                  pytest.param('real-time', marks=pytest.mark.exclusive)])
 def test_every_launcher_mode_runs_a_short_mission(mode, request, shared_run):
     """
     Each mode's short mission, checked alike: the session's run of that mission, shared.
