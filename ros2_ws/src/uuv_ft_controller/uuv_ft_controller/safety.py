@@ -41,6 +41,7 @@ __all__ = ['SafeReference', 'filter_velocity', 'hildreth', 'starboard_weight']
 
 _OCTAGON = np.array([[math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)]
                      for k in range(8)])
+_OCTAGON_XY = [(float(x), float(y)) for x, y in _OCTAGON]
 STARBOARD_RANGE = 1.5
 """The head-on rule acts fully within this many safety distances (the fade beyond stays
 below the 2 D_s slot spacing of the shipped formations: a formation in its slots is not
@@ -61,9 +62,14 @@ def hildreth(u_nom: np.ndarray, A: np.ndarray, b: np.ndarray,
              sweeps: int = HILDRETH_SWEEPS, tol: float = 1e-10) -> np.ndarray:
     """Return argmin |u - u_nom|^2 s.t. A u <= b (Hildreth 1957; dual coordinate ascent)."""
     rows = [(float(a[0]), float(a[1]), float(bk)) for a, bk in zip(A, b)]
+    return np.array(_hildreth(float(u_nom[0]), float(u_nom[1]), rows, sweeps, tol))
+
+
+def _hildreth(ux: float, uy: float, rows, sweeps: int = HILDRETH_SWEEPS,
+              tol: float = 1e-10) -> tuple[float, float]:
+    """:func:`hildreth` on floats: ``rows`` [(a_x, a_y, b), ...]; returns (u_x, u_y)."""
     norms = [ax * ax + ay * ay for ax, ay, _ in rows]
     lam = [0.0] * len(rows)
-    ux, uy = float(u_nom[0]), float(u_nom[1])
     for _ in range(sweeps):
         moved = 0.0
         for k, (ax, ay, bk) in enumerate(rows):
@@ -78,7 +84,7 @@ def hildreth(u_nom: np.ndarray, A: np.ndarray, b: np.ndarray,
                 moved = max(moved, abs(d) * norms[k])
         if moved < tol:
             break
-    return np.array([ux, uy])
+    return ux, uy
 
 
 def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec,
@@ -88,36 +94,41 @@ def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec,
 
     ``v_team``: the team velocity v_0 (m/s, world) the split is made around.
     """
-    p_i = np.asarray(p_i, dtype=float)
-    v0 = np.asarray(v_team, dtype=float)
-    u = np.asarray(u_nom, dtype=float).copy()
-    u_nom = np.asarray(u_nom, dtype=float)
+    # On Python floats in the order of operations of the 2-vector numpy form (a 2-element
+    # dot is x0 y0 + x1 y1 there too); only A u stays numpy (its matrix product may fuse).
+    pix, piy = float(p_i[0]), float(p_i[1])
+    v0x, v0y = float(v_team[0]), float(v_team[1])
+    unx, uny = float(u_nom[0]), float(u_nom[1])
+    ux, uy = unx, uny
     ds, eps = spec.distance_m, spec.team_velocity_margin_mps
-    rows, rhs = [], []
+    reach, gain, rate = spec.sensing_range_m, spec.starboard_gain, spec.cbf_rate_per_s
+    rows = []
     for p_j in sensed:
-        delta = p_i - np.asarray(p_j, dtype=float)
-        d = float(np.hypot(delta[0], delta[1]))
-        if d > spec.sensing_range_m or d == 0.0:
+        dx, dy = pix - float(p_j[0]), piy - float(p_j[1])
+        d = float(np.hypot(dx, dy))
+        if d > reach or d == 0.0:
             continue
-        n = -delta / d  # towards j
-        closing = float((u - v0) @ n)
-        push = spec.starboard_gain * starboard_weight(d, ds) * max(0.0, closing - eps)
+        nx, ny = -dx / d, -dy / d  # towards j
+        closing = (ux - v0x) * nx + (uy - v0y) * ny
+        push = gain * starboard_weight(d, ds) * max(0.0, closing - eps)
         if push > 0.0:  # starboard rule: turn the closing part to the right
-            u = u + push * np.array([n[1], -n[0]])
+            ux, uy = ux + push * ny, uy + push * -nx
         # -delta^T (u - v0) <= gamma h / 4 - d eps / 2
-        rows.append(-delta)
-        rhs.append(spec.cbf_rate_per_s * (d * d - ds * ds) / 4.0 - d * eps / 2.0
-                   - float(delta @ v0))
-    A = np.array(rows).reshape(-1, 2)
-    b = np.array(rhs)
+        rows.append((-dx, -dy, rate * (d * d - ds * ds) / 4.0 - d * eps / 2.0
+                     - (dx * v0x + dy * v0y)))
     cap2 = spec.max_speed_mps ** 2 * (1.0 + CAP_REL_TOL)
-    if not (np.all(A @ u <= b + 1e-12) and u @ u <= cap2):
-        u0 = u
-        u = hildreth(u0, A, b)
-        if u @ u > cap2:  # the speed cap joins as an octagon
-            u = hildreth(u0, np.vstack([A, _OCTAGON]),
-                         np.concatenate([b, np.full(8, spec.max_speed_mps)]))
-    return u, bool(np.abs(u - u_nom).max() > ACT_TOL_MPS)
+    inside = ux * ux + uy * uy <= cap2
+    if inside and rows:
+        A = np.array([r[:2] for r in rows])
+        b = np.array([r[2] for r in rows])
+        inside = bool(np.all(A @ np.array([ux, uy]) <= b + 1e-12))
+    if not inside:
+        u0x, u0y = ux, uy
+        ux, uy = _hildreth(u0x, u0y, rows)
+        if ux * ux + uy * uy > cap2:  # the speed cap joins as an octagon
+            cap = spec.max_speed_mps
+            ux, uy = _hildreth(u0x, u0y, rows + [(ox, oy, cap) for ox, oy in _OCTAGON_XY])
+    return np.array([ux, uy]), max(abs(ux - unx), abs(uy - uny)) > ACT_TOL_MPS
 
 
 def starboard_weight(d: float, ds: float) -> float:
@@ -144,16 +155,21 @@ class SafeReference:
     def step(self, eta, goal_xy, goal_vel_xy, sensed,
              v_team=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
         """Return (p_r at this sample, its velocity u); p_r advances by dt u for the next."""
-        eta = np.asarray(eta, dtype=float)
         if self.p_r is None:
-            self.p_r = eta[:2].copy()
-        u_nom = np.asarray(goal_vel_xy, float) + self.k * (np.asarray(goal_xy, float) - self.p_r)
-        sp = float(np.hypot(u_nom[0], u_nom[1]))
-        if sp > self.spec.max_speed_mps:
-            u_nom = u_nom * (self.spec.max_speed_mps / sp)
-        u, acted = filter_velocity(eta[:2], u_nom, sensed, self.spec, v_team)
+            self.p_r = np.array([float(eta[0]), float(eta[1])])
+        # On floats, in the order of the 2-vector numpy form (element-wise: bit for bit).
+        prx, pry = float(self.p_r[0]), float(self.p_r[1])
+        k, cap = self.k, self.spec.max_speed_mps
+        ux = float(goal_vel_xy[0]) + k * (float(goal_xy[0]) - prx)
+        uy = float(goal_vel_xy[1]) + k * (float(goal_xy[1]) - pry)
+        sp = float(np.hypot(ux, uy))
+        if sp > cap:
+            f = cap / sp
+            ux, uy = ux * f, uy * f
+        u, acted = filter_velocity((float(eta[0]), float(eta[1])), (ux, uy), sensed, self.spec,
+                                   v_team)
         self.samples += 1
         self.acted += int(acted)
-        p_now = self.p_r.copy()
-        self.p_r = self.p_r + self.dt * u
+        p_now = self.p_r
+        self.p_r = np.array([prx + self.dt * float(u[0]), pry + self.dt * float(u[1])])
         return p_now, u

@@ -21,6 +21,7 @@ from .model import (
     nu_dot,
     rk4_components,
     rk4_current,
+    rk4_steps_floats,
     VehicleParams,
 )
 
@@ -141,23 +142,12 @@ class FleetPlant:
             self.eta = np.stack(st[:3], axis=-1)
             self.nu = np.stack(st[3:], axis=-1)
         elif self.n <= SCALAR_MAX_VEHICLES:
+            eta, nu, taus = self.eta.tolist(), self.nu.tolist(), self.tau.tolist()
             for i in range(self.n):
-                st = (*self.eta[i].tolist(), *self.nu[i].tolist())
-                tau = tuple(self.tau[i].tolist())
-                for j in range(steps):
-                    st = rk4_components(
-                        st,
-                        tau,
-                        ws[2 * j],
-                        ws[2 * j + 1],
-                        ws[2 * j + 2],
-                        h,
-                        self._k,
-                        math.cos,
-                        math.sin,
-                    )
-                self.eta[i] = st[:3]
-                self.nu[i] = st[3:]
+                st = rk4_steps_floats((*eta[i], *nu[i]), taus[i], ws, h, self._k)
+                eta[i], nu[i] = st[:3], st[3:]
+            self.eta[...] = eta
+            self.nu[...] = nu
         else:
             st = (*self.eta.T, *self.nu.T)
             tau = tuple(self.tau.T)

@@ -23,6 +23,8 @@ Every array function accepts a leading vehicle axis: ``eta`` and ``nu`` may be
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from uuv_msgs_py.vehicle import coriolis_times_nu, damping_times_nu, rotation, VehicleParams
 
@@ -36,6 +38,7 @@ __all__ = [
     'disturbance',
     'rk4_components',
     'rk4_current',
+    'rk4_steps_floats',
     'model_constants',
 ]
 
@@ -117,6 +120,57 @@ def rk4_components(st, tau, w0, wm, w1, h, k, cos, sin):
     ``w0, wm, w1``: the (DOF-uniform) disturbance at t, t + h/2, t + h. Floats or arrays.
     """
     return _rk4(_rhs, st, tau, w0, wm, w1, h, k, cos, sin)
+
+
+def rk4_steps_floats(st, tau, ws, h, k):
+    """
+    :func:`rk4_components` on Python floats (math.cos, math.sin), len(ws) // 2 steps at once.
+
+    ``ws``: the disturbance at t, t + h/2, t + h, ... (2 steps + 1 values). The same
+    operations in the same order as :func:`_rhs` and :func:`_rk4` (bit for bit), inlined:
+    the plant's per-vehicle hot loop.
+    """
+    x, y, psi, u, v, r = st
+    X, Y, N = tau
+    m11, m22, m33, d1, d2, d3, q1, q2, q3 = k
+    m21 = m22 - m11
+    hh, h6 = 0.5 * h, h / 6.0
+    cos, sin = math.cos, math.sin
+    for j in range(len(ws) // 2):
+        w0, wm, w1 = ws[2 * j], ws[2 * j + 1], ws[2 * j + 2]
+        Xa, Ya, Na = X + w0, Y + w0, N + w0
+        c, s = cos(psi), sin(psi)
+        a1, b1, c1 = c * u - s * v, s * u + c * v, r
+        e1 = (Xa + m22 * v * r - (d1 + q1 * abs(u)) * u) / m11
+        f1 = (Ya - m11 * u * r - (d2 + q2 * abs(v)) * v) / m22
+        g1 = (Na - m21 * u * v - (d3 + q3 * abs(r)) * r) / m33
+        Xa, Ya, Na = X + wm, Y + wm, N + wm
+        ps, us, vs, rs = psi + hh * c1, u + hh * e1, v + hh * f1, r + hh * g1
+        c, s = cos(ps), sin(ps)
+        a2, b2, c2 = c * us - s * vs, s * us + c * vs, rs
+        e2 = (Xa + m22 * vs * rs - (d1 + q1 * abs(us)) * us) / m11
+        f2 = (Ya - m11 * us * rs - (d2 + q2 * abs(vs)) * vs) / m22
+        g2 = (Na - m21 * us * vs - (d3 + q3 * abs(rs)) * rs) / m33
+        ps, us, vs, rs = psi + hh * c2, u + hh * e2, v + hh * f2, r + hh * g2
+        c, s = cos(ps), sin(ps)
+        a3, b3, c3 = c * us - s * vs, s * us + c * vs, rs
+        e3 = (Xa + m22 * vs * rs - (d1 + q1 * abs(us)) * us) / m11
+        f3 = (Ya - m11 * us * rs - (d2 + q2 * abs(vs)) * vs) / m22
+        g3 = (Na - m21 * us * vs - (d3 + q3 * abs(rs)) * rs) / m33
+        Xa, Ya, Na = X + w1, Y + w1, N + w1
+        ps, us, vs, rs = psi + h * c3, u + h * e3, v + h * f3, r + h * g3
+        c, s = cos(ps), sin(ps)
+        a4, b4, c4 = c * us - s * vs, s * us + c * vs, rs
+        e4 = (Xa + m22 * vs * rs - (d1 + q1 * abs(us)) * us) / m11
+        f4 = (Ya - m11 * us * rs - (d2 + q2 * abs(vs)) * vs) / m22
+        g4 = (Na - m21 * us * vs - (d3 + q3 * abs(rs)) * rs) / m33
+        x += h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        y += h6 * (b1 + 2.0 * (b2 + b3) + b4)
+        psi += h6 * (c1 + 2.0 * (c2 + c3) + c4)
+        u += h6 * (e1 + 2.0 * (e2 + e3) + e4)
+        v += h6 * (f1 + 2.0 * (f2 + f3) + f4)
+        r += h6 * (g1 + 2.0 * (g2 + g3) + g4)
+    return x, y, psi, u, v, r
 
 
 def model_constants(params: VehicleParams) -> tuple[float, ...]:
