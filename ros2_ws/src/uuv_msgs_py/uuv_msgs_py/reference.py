@@ -204,6 +204,7 @@ class PathReference:
         self.dt = float(dt)
         self._blocks: dict[int, np.ndarray] = {}  # block -> (BLOCK, 3) poses, insertion = age
         self._rows: dict[int, list] = {}  # block -> the same poses as lists of floats
+        self._seg: tuple | None = None  # evaluate1's last grid segment (_segment)
 
     def _block(self, b: int) -> np.ndarray:
         poses = self._blocks.pop(b, None)
@@ -244,6 +245,17 @@ class PathReference:
                 self._blocks.pop(next(iter(self._blocks)))
         return rows[j]
 
+    def _segment(self, i: int) -> tuple:
+        """Return and keep grid segment i's (i, t0, h, p0, p1, slopes m0, m1) for evaluate1."""
+        dt = self.dt
+        lo = max(i - 1, 0)
+        p_lo, p0, p1, p2 = self._pose1(lo), self._pose1(i), self._pose1(i + 1), self._pose1(i + 2)
+        t_lo, t0, t1, t2 = float(lo) * dt, float(i) * dt, float(i + 1) * dt, float(i + 2) * dt
+        ms0 = [(p1[k] - p_lo[k]) / (t1 - t_lo) for k in range(3)]
+        ms1 = [(p2[k] - p0[k]) / (t2 - t0) for k in range(3)]
+        self._seg = (i, t0, t1 - t0, p0, p1, ms0, ms1)
+        return self._seg
+
     def evaluate1(self, t: float) -> tuple[tuple, tuple]:
         """
         (eta_d, eta_d_dot) at one time t, as tuples of floats: :meth:`evaluate` on floats.
@@ -262,11 +274,9 @@ class PathReference:
         if float(i) * dt > t:
             i -= 1
         i = max(i, 0)
-        lo = max(i - 1, 0)
-        p_lo, p0, p1, p2 = self._pose1(lo), self._pose1(i), self._pose1(i + 1), self._pose1(i + 2)
-        t_lo, t0, t1, t2 = float(lo) * dt, float(i) * dt, float(i + 1) * dt, float(i + 2) * dt
-        h = t1 - t0
-        s = (t - t0) / (t1 - t0)
+        seg = self._seg if self._seg is not None and self._seg[0] == i else self._segment(i)
+        _, t0, h, p0, p1, ms0, ms1 = seg
+        s = (t - t0) / h
         s_c = min(max(s, 0.0), 1.0)
         s2, s3 = s_c**2, s_c**3
         h00 = 2 * s3 - 3 * s2 + 1
@@ -277,13 +287,14 @@ class PathReference:
         d10 = 3 * s2 - 4 * s_c + 1
         d01 = -6 * s2 + 6 * s_c
         d11 = 3 * s2 - 2 * s_c
-        pos, vel = [], []
-        for k in range(3):
-            m0 = (p1[k] - p_lo[k]) / (t1 - t_lo)
-            m1 = (p2[k] - p0[k]) / (t2 - t0)
-            pos.append(h00 * p0[k] + h10 * h * m0 + h01 * p1[k] + h11 * h * m1)
-            vel.append((d00 * p0[k] + d01 * p1[k]) / h + d10 * m0 + d11 * m1)
-        return tuple(pos), tuple(vel)
+        h10, h11 = h10 * h, h11 * h  # h10 h m0 is (h10 h) m0
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2), (e0, e1, e2) = p0, p1, ms0, ms1
+        return ((h00 * a0 + h10 * c0 + h01 * b0 + h11 * e0,
+                 h00 * a1 + h10 * c1 + h01 * b1 + h11 * e1,
+                 h00 * a2 + h10 * c2 + h01 * b2 + h11 * e2),
+                ((d00 * a0 + d01 * b0) / h + d10 * c0 + d11 * e0,
+                 (d00 * a1 + d01 * b1) / h + d10 * c1 + d11 * e1,
+                 (d00 * a2 + d01 * b2) / h + d10 * c2 + d11 * e2))
 
     def evaluate(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """(eta_d, eta_d_dot) at time(s) t, shapes t.shape + (3,)."""
