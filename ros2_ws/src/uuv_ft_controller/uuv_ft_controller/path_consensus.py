@@ -27,7 +27,7 @@ import struct
 
 import numpy as np
 from uuv_msgs_py.coordination import CoordinationSpec, pace_at, SafetySpec
-from uuv_msgs_py.reference import PathReference, SPath, wrap_angle
+from uuv_msgs_py.reference import PathReference, SPath
 
 from .safety import SafeReference
 
@@ -259,24 +259,38 @@ class CoordinatedPathFollowing:
         else:
             ref, nu_d = self._advance(t, eta_i)
         eta_e = eta_i - ref
-        eta_e[2] = wrap_angle(eta_e[2])
+        # wrap_angle on a float: Python's % is numpy's mod (fmod, then the sign of 2 pi)
+        eta_e[2] = math.pi - (math.pi - float(eta_e[2])) % (2.0 * math.pi)
         return eta_e[None, :], nu_d[None, :].copy()
 
     def _advance(self, t: float, eta_i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self.b > 0 and self.pace.unannounced:
             self.pace.observe(t)
         e = self.consensus_error(t)
-        self.gamma_dot = self.pace.pace(t) - self.spec.k_gamma_per_s * e
-        goal, goal_dot = self.slot(self.gamma, self.gamma_dot)
-        if self.safe is None:
-            ref, nu_d = goal, goal_dot
+        w = self.pace.pace(t)
+        self.gamma_dot = gd = w - self.spec.k_gamma_per_s * e
+        # slot() on floats (its element-wise numpy operations, in its order: bit for bit)
+        (ex, ey, ez), (tx, ty, tz) = self.path.evaluate1(self.gamma)
+        self._tangent = (tx, ty, tz)
+        vx, vy, vz = tx * gd, ty * gd, tz * gd
+        d0, d1, d2 = self.offset.tolist()
+        if self.frame == 'heading':
+            c, s = math.cos(ez), math.sin(ez)
+            p0, p1 = c * d0 - s * d1, s * d0 + c * d1
+            goal = (ex + p0, ey + p1, ez + d2)
+            goal_dot = (vx + vz * -p1, vy + vz * p0, vz + vz * 0.0)
         else:
-            v_team = self._tangent[:2] * self.pace.pace(t)
-            p_r, u = self.safe.step(eta_i, goal[:2], goal_dot[:2], self.sensed, v_team)
+            goal = (ex + d0, ey + d1, ez + d2)
+            goal_dot = (vx + 0.0, vy + 0.0, vz + 0.0)
+        if self.safe is None:
+            ref, nu_d = np.array(goal), np.array(goal_dot)
+        else:
+            p_r, u = self.safe.step(eta_i, goal[:2], goal_dot[:2], self.sensed,
+                                    (tx * w, ty * w))
             ref = np.array([p_r[0], p_r[1], goal[2]])
             nu_d = np.array([u[0], u[1], goal_dot[2]])
         self.gamma_t = self.gamma  # gamma at t (what a frame stamped t carries)
-        self.gamma += self.dt * self.gamma_dot
+        self.gamma += self.dt * gd
         self._t_last, self._cached = t, (ref, nu_d)
         return ref, nu_d
 
