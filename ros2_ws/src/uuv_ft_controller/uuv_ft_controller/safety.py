@@ -119,9 +119,7 @@ def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec,
     cap2 = spec.max_speed_mps ** 2 * (1.0 + CAP_REL_TOL)
     inside = ux * ux + uy * uy <= cap2
     if inside and rows:
-        A = np.array([r[:2] for r in rows])
-        b = np.array([r[2] for r in rows])
-        inside = bool(np.all(A @ np.array([ux, uy]) <= b + 1e-12))
+        inside = _inside(ux, uy, rows)
     if not inside:
         u0x, u0y = ux, uy
         ux, uy = _hildreth(u0x, u0y, rows)
@@ -129,6 +127,28 @@ def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec,
             cap = spec.max_speed_mps
             ux, uy = _hildreth(u0x, u0y, rows + [(ox, oy, cap) for ox, oy in _OCTAGON_XY])
     return np.array([ux, uy]), max(abs(ux - unx), abs(uy - uny)) > ACT_TOL_MPS
+
+
+def _inside(ux: float, uy: float, rows) -> bool:
+    """
+    Return numpy's ``all(A @ u <= b + 1e-12)`` for ``rows`` [(a_x, a_y, b), ...].
+
+    A u is decided on floats where that cannot differ from numpy's matrix product (which may
+    fuse a multiply-add: both within 4.5e-16 (|a_x u_x| + |a_y u_y|) of the exact value);
+    within 1e-15 of that of the bound, or not a number, numpy decides.
+    """
+    for ax, ay, bk in rows:
+        px, py = ax * ux, ay * uy
+        s, bound = px + py, bk + 1e-12
+        m = 1e-15 * (abs(px) + abs(py)) + 1e-300
+        if s <= bound - m:
+            continue
+        if s > bound + m:
+            return False
+        A = np.array([r[:2] for r in rows])
+        b = np.array([r[2] for r in rows])
+        return bool(np.all(A @ np.array([ux, uy]) <= b + 1e-12))
+    return True
 
 
 def starboard_weight(d: float, ds: float) -> float:
