@@ -68,20 +68,26 @@ def hildreth(u_nom: np.ndarray, A: np.ndarray, b: np.ndarray,
 def _hildreth(ux: float, uy: float, rows, sweeps: int = HILDRETH_SWEEPS,
               tol: float = 1e-10) -> tuple[float, float]:
     """:func:`hildreth` on floats: ``rows`` [(a_x, a_y, b), ...]; returns (u_x, u_y)."""
-    norms = [ax * ax + ay * ay for ax, ay, _ in rows]
-    lam = [0.0] * len(rows)
+    # max(a, b) written out as b if b > a else a (what max does, also for nan); a row of
+    # norm 0 is skipped, as in the sweep
+    act = [(ax, ay, bk, ax * ax + ay * ay) for ax, ay, bk in rows]
+    act = [r for r in act if r[3] != 0.0]
+    lam = [0.0] * len(act)
     for _ in range(sweeps):
         moved = 0.0
-        for k, (ax, ay, bk) in enumerate(rows):
-            if norms[k] == 0.0:
-                continue
-            new = max(0.0, lam[k] + (ax * ux + ay * uy - bk) / norms[k])
-            d = new - lam[k]
+        for k, (ax, ay, bk, nk) in enumerate(act):
+            lk = lam[k]
+            new = lk + (ax * ux + ay * uy - bk) / nk
+            if not new > 0.0:
+                new = 0.0
+            d = new - lk
             if d != 0.0:
                 ux -= d * ax
                 uy -= d * ay
                 lam[k] = new
-                moved = max(moved, abs(d) * norms[k])
+                step = abs(d) * nk
+                if step > moved:
+                    moved = step
         if moved < tol:
             break
     return ux, uy
@@ -109,10 +115,11 @@ def filter_velocity(p_i, u_nom, sensed, spec: SafetySpec,
         if d > reach or d == 0.0:
             continue
         nx, ny = -dx / d, -dy / d  # towards j
-        closing = (ux - v0x) * nx + (uy - v0y) * ny
-        push = gain * starboard_weight(d, ds) * max(0.0, closing - eps)
-        if push > 0.0:  # starboard rule: turn the closing part to the right
-            ux, uy = ux + push * ny, uy + push * -nx
+        closing = (ux - v0x) * nx + (uy - v0y) * ny - eps
+        if closing > 0.0:  # else push = gain w max(0, closing) is 0 (or nan): no turn
+            push = gain * starboard_weight(d, ds) * closing
+            if push > 0.0:  # starboard rule: turn the closing part to the right
+                ux, uy = ux + push * ny, uy + push * -nx
         # -delta^T (u - v0) <= gamma h / 4 - d eps / 2
         rows.append((-dx, -dy, rate * (d * d - ds * ds) / 4.0 - d * eps / 2.0
                      - (dx * v0x + dy * v0y)))
