@@ -3,8 +3,9 @@ Multi-vehicle plant: the N-vehicle state, fixed-step RK4 sub-steps, measurements
 
 Pure numpy/math; the plant node and the batch simulator both drive this class.
 Small fleets integrate vehicle by vehicle on Python floats (faster than numpy
-on 3-element arrays), large ones on arrays over vehicles; both run the same
-:func:`uuv_plant.model.rk4_components`.
+on 3-element arrays: :func:`uuv_plant.model.rk4_steps_floats`, the generic step
+inlined with the same operations), large ones on arrays over vehicles
+(:func:`uuv_plant.model.rk4_components`).
 """
 
 from __future__ import annotations
