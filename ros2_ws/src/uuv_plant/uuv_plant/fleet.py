@@ -130,7 +130,8 @@ class FleetPlant:
         d = self.delta
         t = self.t
         ws = [
-            d * math.sin(tt) * math.cos(tt) for tt in np.linspace(t, t + duration_s, 2 * steps + 1)
+            d * math.sin(tt) * math.cos(tt)
+            for tt in np.linspace(t, t + duration_s, 2 * steps + 1).tolist()
         ]
         if self.current is not None:
             times = np.linspace(t, t + duration_s, 2 * steps + 1)
