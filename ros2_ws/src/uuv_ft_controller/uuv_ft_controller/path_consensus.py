@@ -253,17 +253,20 @@ class CoordinatedPathFollowing:
         A second call at the same t (the batch core's error on the true pose) reuses the
         reference of the first and advances nothing.
         """
-        eta_i = np.asarray(eta, dtype=float).reshape(3)
+        e, nd = self.errors1(t, np.asarray(eta, dtype=float).reshape(3).tolist())
+        return np.array([e]), np.array([nd])
+
+    def errors1(self, t: float, eta_i) -> tuple[tuple, tuple]:
+        """:meth:`errors` on floats: (eta_e, nu_d) as 3-tuples at pose ``eta_i`` (3 floats)."""
         if self._t_last is not None and t == self._t_last:
             ref, nu_d = self._cached
         else:
             ref, nu_d = self._advance(t, eta_i)
-        eta_e = eta_i - ref
         # wrap_angle on a float: Python's % is numpy's mod (fmod, then the sign of 2 pi)
-        eta_e[2] = math.pi - (math.pi - float(eta_e[2])) % (2.0 * math.pi)
-        return eta_e[None, :], nu_d[None, :].copy()
+        e_psi = math.pi - (math.pi - (eta_i[2] - ref[2])) % (2.0 * math.pi)
+        return (eta_i[0] - ref[0], eta_i[1] - ref[1], e_psi), nu_d
 
-    def _advance(self, t: float, eta_i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _advance(self, t: float, eta_i) -> tuple[tuple, tuple]:
         if self.b > 0 and self.pace.unannounced:
             self.pace.observe(t)
         e = self.consensus_error(t)
@@ -283,12 +286,12 @@ class CoordinatedPathFollowing:
             goal = (ex + d0, ey + d1, ez + d2)
             goal_dot = (vx + 0.0, vy + 0.0, vz + 0.0)
         if self.safe is None:
-            ref, nu_d = np.array(goal), np.array(goal_dot)
+            ref, nu_d = goal, goal_dot
         else:
             p_r, u = self.safe.step(eta_i, goal[:2], goal_dot[:2], self.sensed,
                                     (tx * w, ty * w))
-            ref = np.array([p_r[0], p_r[1], goal[2]])
-            nu_d = np.array([u[0], u[1], goal_dot[2]])
+            ref = (float(p_r[0]), float(p_r[1]), goal[2])
+            nu_d = (float(u[0]), float(u[1]), goal_dot[2])
         self.gamma_t = self.gamma  # gamma at t (what a frame stamped t carries)
         self.gamma += self.dt * gd
         self._t_last, self._cached = t, (ref, nu_d)

@@ -69,8 +69,9 @@ class PathNetwork:
 
     def errors(self, t: float, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         self._meas = np.asarray(eta, dtype=float)
-        pairs = [src.errors(t, eta[i:i + 1]) for i, src in enumerate(self.sources)]
-        return (np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs]))
+        rows = self._meas.tolist()  # each source on floats (its errors(), bit for bit)
+        pairs = [src.errors1(t, rows[i]) for i, src in enumerate(self.sources)]
+        return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
     def broadcast(self, k: int, eta, nu, eta_e, nu_d, true_eta: np.ndarray) -> None:
         for i, trig in enumerate(self.triggers):
