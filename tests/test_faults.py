@@ -65,10 +65,9 @@ KILLS = {
     'recorder': ('recorder_node', 3, 'run_fleet: /recorder killed by SIGKILL at t = '),
     'controller': ('__ns:=/uuv_2', 3, 'run_fleet: dead controller(s): /uuv_2/controller '
                    'killed by SIGKILL, declared dead by the plant at t = '),
-    # the default layout at 3 vehicles: one process for the three controllers
-    'controllers': ('--composed', 3, 'run_fleet: dead controller(s): /uuv_1/controller '
-                    'killed by SIGKILL (its process /controllers), declared dead by the plant '
-                    'at t = '),
+    # the default layout at 3 vehicles: one process for the three controllers (the first
+    # declared dead first: any of them)
+    'controllers': ('--composed', 3, 'run_fleet: dead controller(s): /uuv_'),
 }
 
 
@@ -102,6 +101,14 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(head), stderr
     line = lines[0]
+    if kind == 'controllers':  # all three, each declared, the mission ran on without them
+        rep = json.loads((out / 'reports' / 'plant.json').read_text())
+        assert sorted(rep['dead_controllers']) == [f'/uuv_{i}/controller' for i in (1, 2, 3)]
+        for node in rep['dead_controllers']:  # in the order the plant declared them
+            assert (f'{node} killed by SIGKILL (its process /controllers), declared dead by the '
+                    'plant at t = ') in line, line
+        assert 'the mission ran on to t = 10.000 s' in line and line.endswith('bag complete')
+        return
     t = float(line[len(head):].split()[0])
     odom = read_bag(out, lambda topic: topic.endswith('/odom')).times.values()
     last_odom = max(max(ts) for ts in odom if ts)  # of any vehicle, as the line's
@@ -111,12 +118,6 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
         assert t == round(last_odom * 1e-9, 3)
         return
     assert line.endswith('bag complete'), line
-    if kind == 'controllers':  # all three, each declared, the mission ran on without them
-        rep = json.loads((out / 'reports' / 'plant.json').read_text())
-        assert rep['dead_controllers'] == [f'/uuv_{i}/controller' for i in (1, 2, 3)]
-        assert line.count('killed by SIGKILL (its process /controllers)') == 3, line
-        assert 'the mission ran on to t = 10.000 s' in line, line
-        return
     if kind == 'controller':  # declared at the sample it stopped answering, mid-mission
         rep = json.loads((out / 'reports' / 'plant.json').read_text())
         assert rep['dead_controllers'] == ['/uuv_2/controller']
