@@ -181,7 +181,7 @@ def test_real_time_raises_the_plant_and_the_controllers_only(argv):
     assert {n.nice for n in lockstep.nodes} == {0}
     _, rt = _fleet(['--real-time', *argv])
     nice = {n.role: n.nice for n in rt.nodes}
-    assert nice == {'recorder': 0, 'reference': 0, 'controller': -5, 'plant': -10}
+    assert nice == {'recorder': -5, 'reference': 0, 'controller': -5, 'plant': -10}
     assert nice == {r: P.nice_for(r, lockstep=False) for r in nice}
 
 

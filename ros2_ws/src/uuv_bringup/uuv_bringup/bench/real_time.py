@@ -116,7 +116,8 @@ def show(rows: list[dict]) -> None:
             print(f'   {r["vehicles"]:>3} {r.get("mode", "default"):<8} {line}')
     nice = sorted({r['plant_niceness'] for r in rows if r.get('plant_niceness') is not None})
     print(f'   the plant at niceness {", ".join(map(str, nice)) or "-"} (launch.plan.'
-          'REAL_TIME_NICE: -10, the controllers -5; 0: not permitted or UUV_REAL_TIME_NICE=off)')
+          'REAL_TIME_NICE: -10, the controllers and the recorder -5; 0: not permitted or '
+          'UUV_REAL_TIME_NICE=off)')
     print(
         '   lag = wall time a sample was published minus its due time (mission start + k dt);'
         ' late = more than one period (10 ms) late;\n'
