@@ -230,7 +230,8 @@ def fleet_plan(sc: Scenario, o: FleetOptions) -> LaunchPlan:
             'contacts': scanned(sc.communication, sc.safety),
             'max_bag_size_mb': float(o.max_bag_size_mb),
             'max_bag_duration_s': float(o.max_bag_duration_s),
-            'report': str(reports / 'recorder.json')}, o.env))
+            'report': str(reports / 'recorder.json')}, o.env,
+            nice=nice_for('recorder', s.lockstep, o.env)))
     nodes.append(NodeSpec('reference', 'uuv_ft_controller.reference_node', 'reference', {
         'scenario': scenario, 'report': str(reports / 'reference.json')}, o.env))
     if o.view is not None:  # it serves clients; the mission never waits for it
