@@ -36,9 +36,9 @@ it (what the fault and stall tests exercise)."""
 REAL_TIME_NICE = MappingProxyType({'plant': -10, 'controller': -5, 'recorder': -5})
 """In real time, the niceness (Linux ``nice``) each role's process asks for; the reference and
 the viewer stay at 0. The plant keeps the wall clock, so it gets a core first; the controllers
-and the recorder share what is left alike (the recorder at 0 starved behind controllers that
-could not keep up: docs/speed.md, round five, where the A/B runs are: no difference on a quiet
-machine, fewer late samples under load in one of two loaded comparisons).
+and the recorder share what is left alike, ahead of other work on the machine (a design
+choice: docs/speed.md, round five, has the A/B runs: no difference on a quiet machine, fewer
+late samples under load in one of two loaded comparisons).
 Raising a priority needs root or CAP_SYS_NICE; without it the run goes on at 0 and says so.
 Measurement setting: ``UUV_REAL_TIME_NICE=off`` in the launcher's environment keeps every
 process at 0 (docs/speed.md's comparison)."""
