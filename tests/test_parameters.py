@@ -183,11 +183,13 @@ def test_a_bag_without_parameter_events_has_no_changes(tmp_path):
 
 # --------------------------------------------------------------------------- the graph
 
-DURATION_S = 100.0
-"""Lockstep runs at about 4-8 times real time here: some 13-25 s of wall clock."""
+DURATION_S = 150.0
+"""Lockstep runs at about 4-12 times real time here (composed controllers: 10 in session 9's
+bench): some 12-40 s of wall clock, enough for the five set_param runs after the change."""
 CHANGE_AFTER_S = 10.0
 """The change is asked for once the launcher reports this much simulated time; it landed 18-27 s
-later (set_param.py starts rclpy and discovers the node: 2-3 s of wall clock)."""
+later at 4-8 times real time (set_param.py starts rclpy and discovers the node: 2-3 s of wall
+clock). A 100 s mission ended before the refused ones once (session 9, composed: RTF 10)."""
 
 
 def _set_params(env, *calls: tuple[str, ...]) -> list[subprocess.CompletedProcess]:

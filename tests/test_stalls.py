@@ -223,21 +223,25 @@ def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
     resumes with 6 s of the mission to go: what it has not taken of the history when a
     publisher ends is lost too (counted the same), the rest is a hole inside the stream; one
     that delivers nothing after the pause leaves a bag that ends early (analyze_bag: partial).
-    ``--ack-timeout 60``: a controller starved of the CPU at x8 is not declared dead.
+    ``--ack-timeout 60``: a controller starved of the CPU at x8 is not declared dead;
+    ``--recorder-timeout 300``: nor the paused recorder.
     """
     sc = tmp_path / 'time.yaml'
     sc.write_text((REPO / 'scenarios' / 'paper.yaml').read_text().replace(
         '  trigger: event', '  trigger: time'))
     out = tmp_path / 'rt'
     proc = start_fleet(['--scenario', str(sc), '--real-time', '--rate-factor', '8',
-                        '--duration', '36', '--ack-timeout', '60', '--quiet'], ros_env, out)
+                        '--duration', '36', '--ack-timeout', '60', '--recorder-timeout', '300',
+                        '--quiet'], ros_env, out)
     try:
         wait_for(lambda: mission_started(out), 120, 'the mission start')
         time.sleep(0.3)
         pid = node_pid(proc, 'uuv_bringup.record.recorder_node')
         os.kill(pid, signal.SIGSTOP)
         try:  # the plant's progress lines come every 10 s simulated
-            wait_for(lambda: _progress_s(out) >= 30.0, 120, 'the plant at t = 30 s')
+            # Once the history is full the plant slows (20 -> 30 s took 10 s of wall at x8,
+            # session 9; docs/faults.md): minutes under load, so long waits on both sides.
+            wait_for(lambda: _progress_s(out) >= 30.0, 280, 'the plant at t = 30 s')
         finally:
             os.kill(pid, signal.SIGCONT)
         _, stderr = proc.communicate(timeout=300)
