@@ -87,12 +87,16 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
     SIGKILL one node 0.5 s into the mission: one line says which, the signal, when, the bag.
 
     Said on stderr, the only line of the run's output (--quiet): nothing before it. A 10 s
-    mission: 0.5 s of wall is mid-mission at a real-time factor up to 20.
+    mission: 0.5 s of wall is mid-mission at a real-time factor up to 20 (30 s for the
+    composed controllers, whose mission ran over within 0.5 s once, from a fresh clone).
     """
     needle, status, head = KILLS[kind]
     out = tmp_path / 'run'
     layout = ['--separate'] if kind == 'controller' else []  # one controller's own process
-    proc = _start(['--duration', '10', '--ack-timeout', '3', '--quiet', *layout], ros_env, out)
+    # composed, the paper mission runs at up to RTF 20: 10 s could be over 0.5 s in
+    duration = '30' if kind == 'controllers' else '10'
+    proc = _start(['--duration', duration, '--ack-timeout', '3', '--quiet', *layout], ros_env,
+                  out)
     _wait_for(lambda: _mission_started(out), 120, 'the mission to start')
     time.sleep(0.5)
     os.kill(_node_pid(proc, needle), signal.SIGKILL)
@@ -107,7 +111,7 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
         for node in rep['dead_controllers']:  # in the order the plant declared them
             assert (f'{node} killed by SIGKILL (its process /controllers), declared dead by the '
                     'plant at t = ') in line, line
-        assert 'the mission ran on to t = 10.000 s' in line and line.endswith('bag complete')
+        assert 'the mission ran on to t = 30.000 s' in line and line.endswith('bag complete')
         return
     t = float(line[len(head):].split()[0])
     odom = read_bag(out, lambda topic: topic.endswith('/odom')).times.values()
