@@ -1,5 +1,5 @@
 """
-One lockstep acknowledgement per composed process (issue 25), without ROS.
+One acknowledgement per composed process and sample (issue 25), without ROS.
 
 The controllers' gathering and the plant's taking of it. The graph runs of test_modes.py
 (compose) and the bags' equality (docs/speed.md, bench/bag_equal.py) cover the rest.
@@ -7,10 +7,11 @@ The controllers' gathering and the plant's taking of it. The graph runs of test_
 
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 
 import pytest
-from uuv_ft_controller.ack_batch import AckBatch, batch_if_composed
+from uuv_ft_controller.ack_batch import AckBatch, batch_if_composed, REAL_TIME_HOLD_S
 from uuv_msgs_py import cdr
 from uuv_plant.acks import take_sync
 
@@ -67,15 +68,65 @@ def test_the_plant_takes_a_batch_as_one_acknowledgement_per_vehicle():
     assert batched.applied_ack[1] == 50_000_000 and batched.acknowledged == 3
 
 
-@pytest.mark.parametrize('nodes, batched', [
-    ([(1, True, False)], False),  # one vehicle: its own acknowledgement
-    ([(1, True, False), (2, True, False)], True),
-    ([(1, True, False), (2, False, False)], False),  # real time: a late one skips samples
-    ([(1, True, True), (2, True, True)], False),  # consensus: the claim precedes the ack
+@pytest.mark.parametrize('nodes, batched, hold', [
+    ([(1, True, False, True)], False, None),  # one vehicle: its own acknowledgement
+    ([(1, True, False, True), (2, True, False, True)], True, math.inf),
+    ([(1, True, False, True), (2, False, False, True)], False, None),  # modes mixed
+    ([(1, False, False, True), (2, False, False, True)], True, REAL_TIME_HOLD_S),
+    ([(1, False, False, False), (2, False, False, False)], False, None),  # no acks at all
+    ([(1, True, True, True), (2, True, True, True)], False, None),  # consensus: claim first
 ])
-def test_batched_only_in_lockstep_composed_without_consensus(nodes, batched):
-    made = [SimpleNamespace(i=i, lockstep=lock, consensus=cons, sync_pub=_Pub(), ack_batch=None)
-            for i, lock, cons in nodes]
+def test_batched_only_composed_without_consensus(nodes, batched, hold):
+    made = [SimpleNamespace(i=i, lockstep=lock, consensus=cons, ack_samples=acks,
+                            sync_pub=_Pub(), ack_batch=None)
+            for i, lock, cons, acks in nodes]
     got = batch_if_composed(made)
     assert (got is not None) == batched
     assert all((n.ack_batch is got) for n in made)
+    if batched:
+        assert got.hold_s == hold
+
+
+def _rt_batch(pub, vehicles, hold_s=1.0):
+    return AckBatch(pub, vehicles, hold_s)
+
+
+def test_real_time_sends_what_a_newer_sample_leaves_behind():
+    """A vehicle that skipped sample k (real time): k goes out with the others at k + 1."""
+    pub = _Pub()
+    batch = _rt_batch(pub, [1, 2, 3])
+    k = 5 * DT_NS
+    batch.ack(1, k, 0.0)
+    batch.ack(2, k, 0.01)
+    assert pub.sent == []
+    batch.ack(3, k + DT_NS, 0.0)  # uuv_3 skipped k
+    (msg,) = pub.sent
+    stamp, _, source = cdr.sync_from_cdr(msg)
+    assert stamp == k and [i for i, _ in cdr.batch_refs(source)] == [1, 2]
+    batch.ack(1, k + DT_NS, 0.0)
+    batch.ack(2, k + DT_NS, 0.0)  # complete: at once
+    assert len(pub.sent) == 2
+    stamp, _, source = cdr.sync_from_cdr(pub.sent[1])
+    assert stamp == k + DT_NS and [i for i, _ in cdr.batch_refs(source)] == [1, 2, 3]
+
+
+def test_real_time_a_straggler_goes_alone_and_a_held_batch_goes_after_hold():
+    pub = _Pub()
+    batch = _rt_batch(pub, [1, 2, 3], hold_s=0.0)  # every acknowledgement has waited enough
+    k = 9 * DT_NS
+    batch.ack(2, k, 0.0)
+    assert len(pub.sent) == 1  # held 0 s: out at once
+    batch = _rt_batch(pub, [1, 2, 3])
+    batch.ack(2, k, 0.0)
+    batch.ack(1, k - DT_NS, 0.0)  # older than the one gathered: alone, the gathering kept
+    stamp, _, source = cdr.sync_from_cdr(pub.sent[-1])
+    assert stamp == k - DT_NS and cdr.batch_refs(source) == [(1, 0)]
+    batch.flush_stale()  # 1 s not passed: kept
+    assert len(pub.sent) == 2
+    batch.flush()
+    stamp, _, source = cdr.sync_from_cdr(pub.sent[-1])
+    assert stamp == k and cdr.batch_refs(source) == [(2, 0)]
+    taken = _plant(3)  # the plant takes each as that vehicle's acknowledgement
+    for msg in pub.sent[1:]:
+        take_sync(taken, 0, msg)
+    assert taken.ack_stamp == [k - DT_NS, k, -1] and taken.acknowledged == 2

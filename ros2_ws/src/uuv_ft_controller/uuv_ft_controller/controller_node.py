@@ -143,7 +143,8 @@ class ControllerNode(Node):
         self.lockstep = bool(v['lockstep'])
         self.record = bool(v['record'])
         self.ack_samples = self.lockstep or bool(v['acknowledge_samples'])
-        self.ack_batch = None  # composed, lockstep: one acknowledgement per process (ack_batch)
+        self.ack_batch = None  # composed: one acknowledgement per process and sample (ack_batch)
+        self._alive_samples = 0  # samples handled at the last liveness heartbeat (real time)
         self.report_path = v['report']
         # Ending on its own (a controller on another host: run_fleet --role controllers).
         self.end_at_s = float(v['end_at_s'])
@@ -325,10 +326,14 @@ class ControllerNode(Node):
         declare a silent controller dead as lockstep does from its acknowledgements.
         """
         if self.samples > 0:
-            if not self.lockstep:
+            # Real time: a controller that acknowledged a sample since the last heartbeat has
+            # told the plant that it lives (an acknowledgement counts as heard, uuv_plant.acks).
+            acked = self.ack_samples and self.samples > self._alive_samples
+            if not self.lockstep and not acked:
                 self.sync_pub.publish(
                     cdr.sync_cdr(self.i, 0.0, self.last_wrench_t, cdr.SYNC_ALIVE)
                 )
+            self._alive_samples = self.samples
             return
         need = 2 if self.record else 1
         matched = self.wrench_pub.get_subscription_count() >= need and (
@@ -606,6 +611,8 @@ def _spin(nodes: list[ControllerNode], ex) -> None:
             node.announce()
             node.check_graph()
             node.check_alone()
+        if nodes[0].ack_batch is not None and not nodes[0].lockstep:
+            nodes[0].ack_batch.flush_stale()  # real time: a gathering the rest skipped
         if all(n.end_at_ns is not None and n.finished for n in nodes):
             raise _MissionOver
 

@@ -156,6 +156,19 @@ def test_sync_bytes_and_parse(i, source):
         )
 
 
+@pytest.mark.parametrize('frame', ['', 'uuv_1', 'abc'])
+@pytest.mark.parametrize('source', ['recorder', '', 'xy'])
+def test_time_reference_bytes(frame, source):
+    """The recorder's progress report (/recorder/taken) against rclpy's own bytes."""
+    for stamp_ns, ref_ns in ((0, 1_000_000_000), (12_340_000_000, 0), (5, 3_000_000_007)):
+        msg = TimeReference(source=source)
+        msg.header.frame_id = frame
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        msg.time_ref.sec, msg.time_ref.nanosec = divmod(ref_ns, 1_000_000_000)
+        _check_bytes(cdr.time_reference_cdr(stamp_ns, frame, ref_ns, source), msg)
+        assert cdr.sync_from_cdr(serialize_message(msg)) == (stamp_ns, ref_ns, source)
+
+
 @pytest.mark.parametrize('t', TIMES)
 def test_clock_bytes(t):
     msg = Clock()

@@ -69,6 +69,7 @@ __all__ = [
     'wrench_from_cdr',
     'sync_cdr',
     'sync_from_cdr',
+    'time_reference_cdr',
     'clock_cdr',
     'stamp_from_cdr',
     'path_from_cdr',
@@ -256,6 +257,14 @@ def sync_cdr(i: int, t_s: float, last_wrench_t_s: float, source: str = SYNC_DONE
         + _STAMP.pack(*stamp_parts(last_wrench_t_s))
         + tail
     )
+
+
+def time_reference_cdr(stamp_ns: int, frame_id: str, ref_ns: int, source: str) -> bytes:
+    """Return the CDR bytes of a sensor_msgs/TimeReference (header, time_ref, source; ns)."""
+    head = _strings_then(8, (frame_id,), 4)
+    tail = _cdr_string(8 + len(head) + 8, source)
+    return (CDR_HEADER + _STAMP.pack(*divmod(stamp_ns, _NS_PER_S)) + head
+            + _STAMP.pack(*divmod(ref_ns, _NS_PER_S)) + tail)
 
 
 def batch_source(refs: list[tuple[int, float]]) -> str:

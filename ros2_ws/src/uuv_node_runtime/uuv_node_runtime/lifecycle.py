@@ -39,6 +39,7 @@ from typing import Any, Callable, Sequence
 import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 
 from . import dds_profile, runguard
 from .parameters import declare_parameters, Param, ParameterError
@@ -54,6 +55,7 @@ __all__ = [
     'NodeFailure',
     'make_executor',
     'spin_until_shutdown',
+    'spin_for',
     'wait_for_readers',
     'run_node',
     'emit',
@@ -115,10 +117,21 @@ def spin_until_shutdown(
         ex.add_node(node)
     next_hook = 0.0
     while rclpy.ok():
-        ex.spin_once(timeout_sec=every_s)
+        spin_for(ex, max(0.0, next_hook - time.monotonic()) if hook is not None else every_s)
         if hook is not None and time.monotonic() >= next_hook:
             hook()
             next_hook = time.monotonic() + every_s
+
+
+def spin_for(ex: Executor, seconds: float) -> None:
+    """
+    Run every callback that becomes ready within ``seconds`` (wall), then return.
+
+    One call into the executor for all of them (``spin_until_future_complete`` on a future
+    that never completes), rather than a Python loop of ``spin_once``, one message each
+    (docs/speed.md, round six: that loop's share of a process taking a message per vehicle).
+    """
+    ex.spin_until_future_complete(Future(), timeout_sec=seconds)
 
 
 def wait_for_readers(node, deadline: float,

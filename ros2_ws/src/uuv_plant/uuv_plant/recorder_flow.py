@@ -17,7 +17,7 @@ from __future__ import annotations
 import time
 
 from sensor_msgs.msg import TimeReference
-from uuv_msgs_py import names, qos
+from uuv_msgs_py import cdr, names, qos
 from uuv_node_runtime.lifecycle import emit, ExitCode, NodeFailure
 
 __all__ = ['DEFAULT_WINDOW', 'DEFAULT_TIMEOUT_S', 'RecorderFlow']
@@ -43,12 +43,13 @@ class RecorderFlow:
         self.longest_wait_s = 0.0
         if enabled:
             node.create_subscription(TimeReference, names.RECORDER_TAKEN, self._on_taken,
-                                     qos.CONTROL)
+                                     qos.CONTROL, raw=True)
 
-    def _on_taken(self, msg: TimeReference) -> None:
+    def _on_taken(self, data: bytes) -> None:
+        """Take a serialized TimeReference: the stamp taken, time_ref sec 1 if none yet."""
         self.last_heard = time.monotonic()
-        if msg.time_ref.sec == 0:  # sec 1: nothing taken yet
-            t = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        t, ref, _ = cdr.sync_from_cdr(data)
+        if ref < 1_000_000_000:  # time_ref sec 1: nothing taken yet
             self.taken_ns = max(self.taken_ns, t)
 
     def start(self) -> None:

@@ -14,9 +14,8 @@ from __future__ import annotations
 
 import time
 
-from builtin_interfaces.msg import Time
 from sensor_msgs.msg import TimeReference
-from uuv_msgs_py import names, qos
+from uuv_msgs_py import cdr, names, qos
 
 __all__ = ['TAKEN_EVERY_S', 'HEARTBEAT_S', 'Taken']
 
@@ -24,6 +23,9 @@ TAKEN_EVERY_S = 0.01
 """Wall seconds between two reports of progress (at RTF 5 and 100 Hz: 5 samples)."""
 HEARTBEAT_S = 0.5
 """Wall seconds between two reports when nothing advances."""
+SOURCE = 'recorder'
+"""The reports' ``source``."""
+_NS_PER_S = 1_000_000_000
 
 
 class Taken:
@@ -71,15 +73,15 @@ class Taken:
         return min(self.latest.values(), default=-1)
 
     def tick(self, now: float | None = None) -> None:
-        """Publish the progress if it advanced (or the heartbeat is due)."""
+        """Publish the progress if it advanced (at most every TAKEN_EVERY_S) or the heartbeat."""
         now = time.monotonic() if now is None else now
-        t = self.taken_ns()
-        if t == self.sent_ns and now - self.sent_wall < HEARTBEAT_S:
+        since = now - self.sent_wall
+        if since < TAKEN_EVERY_S:
             return
-        msg = TimeReference(source='recorder')
-        if t >= 0:
-            msg.header.stamp = Time(sec=t // 1_000_000_000, nanosec=t % 1_000_000_000)
-        else:
-            msg.time_ref = Time(sec=1)  # none yet
-        self.pub.publish(msg)
+        t = self.taken_ns()
+        if t == self.sent_ns and since < HEARTBEAT_S:
+            return
+        # sec 1 in time_ref: nothing taken yet (the stamp is then 0).
+        self.pub.publish(cdr.time_reference_cdr(max(t, 0), '', 0 if t >= 0 else _NS_PER_S,
+                                                SOURCE))
         self.sent_ns, self.sent_wall = t, now

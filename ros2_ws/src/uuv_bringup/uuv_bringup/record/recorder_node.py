@@ -24,11 +24,11 @@ from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_parameter_events, QoSProfile
 from rclpy.serialization import deserialize_message
 from uuv_bringup.record import BagError, BagWriteError, BagWriter, qos_profile
-from uuv_bringup.record.flow import Taken
+from uuv_bringup.record.flow import Taken, TAKEN_EVERY_S
 from uuv_msgs_py import names, qos
 from uuv_msgs_py.cdr import stamp_from_cdr
 from uuv_node_runtime.lifecycle import (declare_parameters, emit, ExitCode, NodeFailure, Param,
-                                        run_node, say, write_failure)
+                                        run_node, say, spin_for, write_failure)
 from uuv_node_runtime.runguard import run_id, StreamGuard
 
 _INT64_MAX = 2**63 - 1
@@ -300,6 +300,9 @@ DRAIN_QUIET_S = 0.3
 """Draining ends once no message has come for this long (wall s): the queues are empty then."""
 DRAIN_MAX_S = 30.0
 """Draining ends after this long at most (wall s), whatever still comes."""
+SPIN_S = TAKEN_EVERY_S
+"""Wall seconds of callbacks between two rounds of the loop's checks (drain, graph, progress):
+the progress report that is due goes out at most this late."""
 
 
 def _spin(nodes, ex) -> None:
@@ -307,7 +310,7 @@ def _spin(nodes, ex) -> None:
     drain = {'since': None}
     signal.signal(DRAIN_SIGNAL, lambda *_: drain.update(since=drain['since'] or time.monotonic()))
     while rclpy.ok():
-        ex.spin_once(timeout_sec=0.05)
+        spin_for(ex, SPIN_S)  # every message of the next SPIN_S in one call
         if drain['since'] is not None:
             now = time.monotonic()
             if (now - max(node.last_write_wall, drain['since']) >= DRAIN_QUIET_S
