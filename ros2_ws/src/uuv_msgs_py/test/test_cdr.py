@@ -169,6 +169,22 @@ def test_time_reference_bytes(frame, source):
         assert cdr.sync_from_cdr(serialize_message(msg)) == (stamp_ns, ref_ns, source)
 
 
+@pytest.mark.parametrize('sizes', [[], [1], [724, 96, 724, 96], [3, 0, 5]])
+def test_bundle_bytes_and_parts(sizes):
+    """/plant/samples: a std_msgs/UInt8MultiArray rclpy reads, its parts given back exactly."""
+    from std_msgs.msg import UInt8MultiArray
+
+    parts = [bytes((k * 7 + j) % 256 for j in range(n)) for k, n in enumerate(sizes)]
+    data = cdr.bundle_cdr(parts)
+    msg = deserialize_message(data, UInt8MultiArray)
+    assert msg.layout.dim == [] and msg.layout.data_offset == 0
+    assert bytes(msg.data) == b''.join(struct.pack('<I', len(p)) + p for p in parts)
+    assert data == serialize_message(msg)  # no padding in this type: the same bytes
+    assert cdr.bundle_parts(data) == parts
+    with pytest.raises(ValueError):
+        cdr.bundle_parts(data + b'\x00')
+
+
 @pytest.mark.parametrize('t', TIMES)
 def test_clock_bytes(t):
     msg = Clock()

@@ -70,6 +70,8 @@ __all__ = [
     'sync_cdr',
     'sync_from_cdr',
     'time_reference_cdr',
+    'bundle_cdr',
+    'bundle_parts',
     'clock_cdr',
     'stamp_from_cdr',
     'path_from_cdr',
@@ -156,6 +158,7 @@ CDR_HEADER = b'\x00\x01\x00\x00'
 _NS_PER_S = 1_000_000_000
 _STAMP = struct.Struct('<iI')
 _U32 = struct.Struct('<I')
+_BUNDLE_HEAD = struct.Struct('<III')  # layout.dim length, layout.data_offset, data length
 _ODOM_TAIL = struct.Struct('<7d288x6d288x')
 _SIX = struct.Struct('<6d')
 _POSE = struct.Struct('<7d')
@@ -265,6 +268,33 @@ def time_reference_cdr(stamp_ns: int, frame_id: str, ref_ns: int, source: str) -
     tail = _cdr_string(8 + len(head) + 8, source)
     return (CDR_HEADER + _STAMP.pack(*divmod(stamp_ns, _NS_PER_S)) + head
             + _STAMP.pack(*divmod(ref_ns, _NS_PER_S)) + tail)
+
+
+def bundle_cdr(parts: list[bytes]) -> bytes:
+    """
+    Return the CDR bytes of a std_msgs/UInt8MultiArray whose data holds ``parts``.
+
+    Layout empty (no dimensions, data_offset 0); data = each part as a uint32 length
+    (little endian) and its bytes (names.SAMPLES_TOPIC: whole serialized messages).
+    """
+    payload = b''.join([_U32.pack(len(p)) + p for p in parts])
+    return CDR_HEADER + _BUNDLE_HEAD.pack(0, 0, len(payload)) + payload
+
+
+def bundle_parts(data: bytes) -> list[bytes]:
+    """Return the parts of a :func:`bundle_cdr` message (ValueError if it is not one)."""
+    _check_le(data)
+    dims, _, size = _BUNDLE_HEAD.unpack_from(data, 4)
+    if dims != 0 or 16 + size != len(data):
+        raise ValueError(f'not a bundle: {dims} dimensions, {size} data bytes in {len(data)}')
+    out, pos, end = [], 16, len(data)
+    while pos < end:
+        (n,) = _U32.unpack_from(data, pos)
+        if pos + 4 + n > end:
+            raise ValueError(f'bundle part of {n} bytes at {pos} does not fit in {end}')
+        out.append(bytes(data[pos + 4:pos + 4 + n]))
+        pos += 4 + n
+    return out
 
 
 def batch_source(refs: list[tuple[int, float]]) -> str:

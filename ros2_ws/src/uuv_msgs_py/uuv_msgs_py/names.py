@@ -4,6 +4,8 @@ from __future__ import annotations
 
 __all__ = [
     'RECORDER_TAKEN',
+    'SAMPLES_TOPIC',
+    'bundled_topics',
     'WORLD_FRAME',
     'vehicle_name',
     'base_frame',
@@ -75,6 +77,18 @@ RECORDER_TAKEN = '/recorder/taken'
 """The recorder's flow control (TimeReference, not recorded): header.stamp = the newest sample
 it has taken of every per-sample stream (odom, accel of each vehicle, or imu with a ``sensors``
 section; -1 ns: none yet)."""
+
+SAMPLES_TOPIC = '/plant/samples'
+"""The plant's per-sample streams for the recorder, one message per sample (std_msgs/
+UInt8MultiArray, not recorded itself; :func:`uuv_msgs_py.cdr.bundle_cdr`): the CDR bytes of
+every vehicle's odometry and acceleration as published on their topics, in the order of
+:func:`bundled_topics`. The recorder writes each under its own topic; the controllers
+subscribe their own vehicle's topics as before (not with a ``sensors`` section)."""
+
+
+def bundled_topics(n: int) -> list[str]:
+    """Return the topics of a :data:`SAMPLES_TOPIC` message, in its order (n vehicles)."""
+    return [vehicle_topic(i, leaf) for i in range(1, n + 1) for leaf in (ODOM, ACCEL)]
 
 
 def vehicle_name(i: int) -> str:

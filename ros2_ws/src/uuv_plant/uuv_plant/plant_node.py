@@ -10,9 +10,10 @@ t_{k+1}. A controller that stays silent for ``ack_timeout_s`` (wall) is
 declared dead: its vehicle gets zero thrust for the rest of the mission and
 the node exits with status 3 naming it.
 
-With a ``sensors`` section it publishes /uuv_i/imu (which paces the controllers), dvl and
-usbl instead of odom and accel, the aiding messages of a sample taken before its IMU
-(sensor_topics.py).
+The recorder gets a sample's odometry and acceleration (the same bytes) in one message on
+/plant/samples (names.SAMPLES_TOPIC). With a ``sensors`` section it publishes /uuv_i/imu
+(which paces the controllers), dvl and usbl instead of odom and accel, the aiding messages
+of a sample taken before its IMU (sensor_topics.py).
 
 Real time (``lockstep: false``): the plant advances one sample every
 ``sample_period / rate_factor`` wall seconds with whatever wrench has arrived.
@@ -55,6 +56,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import TimeReference
+from std_msgs.msg import UInt8MultiArray
 from uuv_msgs_py import cdr, names, qos
 from uuv_msgs_py.contacts import scanned
 from uuv_msgs_py.mission import load_mission, Mission, MissionError
@@ -204,6 +206,13 @@ class PlantNode(Node):
             cdr.stamped_cdr_prefix(names.base_frame(i)) for i in range(1, self.n + 1)
         ]
         self._create_vehicle_endpoints(sc)
+        # The recorder takes odometry and acceleration in one message per sample (names.
+        # SAMPLES_TOPIC: the same bytes), not from the N + N topics; not with a sensors section.
+        self.bundle_pub = None
+        self.bundled = 0  # samples sent on it
+        if self.record and self.sensors is None:
+            self.bundle_pub = self.create_publisher(UInt8MultiArray, names.SAMPLES_TOPIC,
+                                                    qos.SENSOR)
         self.stream_keys = [k for k in self.published if k.endswith(
             ('/' + names.ODOM, '/' + names.ACCEL, '/' + names.POSE_GT, '/' + names.IMU))]
         # Consensus: the acoustic channel, a node of its own in this process (channel_node.py).
@@ -215,7 +224,8 @@ class PlantNode(Node):
         self.fleet_topics = [t for t, _ in names.recorded_topics(
             self.n, sc.communication is not None, sc.ground_truth, sc.navigation.active,
             sc.sensors is not None, scanned(sc.communication, sc.safety))] + [
-            names.vehicle_topic(i, names.SYNC) for i in range(1, self.n + 1)] + ['/clock']
+            names.vehicle_topic(i, names.SYNC) for i in range(1, self.n + 1)] + [
+            '/clock', names.SAMPLES_TOPIC]
         self.bcast_claim = [0] * self.n  # lockstep: the broadcast seq each controller claimed
         self.inbox_ack = [0] * self.n  # lockstep: inbox messages each controller has taken
         self.k = 0
@@ -295,10 +305,17 @@ class PlantNode(Node):
             self.sensors.publish_imu(self.k)
             for j in range(self.n):
                 sent[j] = time.monotonic()
+        parts = []
         for j in range(len(self.odom_pubs)):
-            self.odom_pubs[j].publish(cdr.odometry_cdr(self.odom_prefix[j], t, eta[j], nu[j]))
-            self.accel_pubs[j].publish(cdr.accel_cdr(self.accel_prefix[j], t, a_b[j]))
+            odom = cdr.odometry_cdr(self.odom_prefix[j], t, eta[j], nu[j])
+            accel = cdr.accel_cdr(self.accel_prefix[j], t, a_b[j])
+            self.odom_pubs[j].publish(odom)
+            self.accel_pubs[j].publish(accel)
             sent[j] = time.monotonic()
+            parts += (odom, accel)
+        if self.bundle_pub is not None:  # the recorder's copy, after the controllers' own
+            self.bundle_pub.publish(cdr.bundle_cdr(parts))
+            self.bundled += 1
         # /clock last: only the recorder (and tools) read it, the controllers start meanwhile.
         self.clock_pub.publish(cdr.clock_cdr(t))
         self.published['/clock'] += 1
@@ -325,15 +342,18 @@ class PlantNode(Node):
             self.echo_pending[j] = now
 
     def subscribers_matched(self) -> bool:
-        need = 2 if self.record else 1
-        pubs = self.odom_pubs + self.applied_pubs
         rec = 1 if self.record else 0
+        # The recorder takes odom and accel from the bundle (SAMPLES_TOPIC) where there is one.
+        stream_rec = 0 if self.bundle_pub is not None else rec
         if any(p.get_subscription_count() < rec for p in self.gt_pubs):
             return False
         if self.sensors is not None and not self.sensors.subscribers_matched(self.record):
             return False
-        return all(p.get_subscription_count() >= need for p in pubs) and all(
-            p.get_subscription_count() >= rec + int(self.accel_needed[j])
+        if self.bundle_pub is not None and self.bundle_pub.get_subscription_count() < 1:
+            return False
+        return all(p.get_subscription_count() >= 1 + stream_rec for p in self.odom_pubs) and all(
+            p.get_subscription_count() >= 1 + rec for p in self.applied_pubs) and all(
+            p.get_subscription_count() >= stream_rec + int(self.accel_needed[j])
             for j, p in enumerate(self.accel_pubs)) and (
             self.channel is None or self.channel.subscribers_matched(self.record))
 
@@ -418,6 +438,7 @@ class PlantNode(Node):
             'acknowledged_vehicle_samples': self.acknowledged,
             'published': self.published if self.sensors is None else {
                 **self.published, **self.sensors.counts},
+            'bundled_samples': self.bundled,  # sent to the recorder on names.SAMPLES_TOPIC
             'rejected_wrenches': self.rejected,
             'dead_controllers': [f'/{names.vehicle_name(j + 1)}/controller' for j in self.dead],
             'link': [

@@ -25,7 +25,7 @@ from rclpy.qos import qos_profile_parameter_events, QoSProfile
 from rclpy.serialization import deserialize_message
 from uuv_bringup.record import BagError, BagWriteError, BagWriter, qos_profile
 from uuv_bringup.record.flow import Taken, TAKEN_EVERY_S
-from uuv_msgs_py import names, qos
+from uuv_msgs_py import cdr, names, qos
 from uuv_msgs_py.cdr import stamp_from_cdr
 from uuv_node_runtime.lifecycle import (declare_parameters, emit, ExitCode, NodeFailure, Param,
                                         run_node, say, spin_for, write_failure)
@@ -33,6 +33,8 @@ from uuv_node_runtime.runguard import run_id, StreamGuard
 
 _INT64_MAX = 2**63 - 1
 """Largest ROS 2 integer parameter (int64): no upper limit on the fleet size."""
+BUNDLE_TYPE = 'std_msgs/msg/UInt8MultiArray'
+"""The type of names.SAMPLES_TOPIC (not recorded itself: its parts are)."""
 PARAMETER_EVENTS = ('/parameter_events', 'rcl_interfaces/msg/ParameterEvent')
 """Every node's parameter changes (rclpy publishes them), e.g. a gain set while running.
 
@@ -142,6 +144,10 @@ class RecorderNode(Node):
         # so that wait also guarantees the bag holds the reference, the formation and the
         # mission config (a short run under load once ended before they arrived).
         self.pending: list[tuple[str, str, int]] = []
+        # Odometry and acceleration come in one message per sample from the plant (names.
+        # SAMPLES_TOPIC), each part written under its own topic (not with a sensors section).
+        bundled = [] if v['sensors'] else names.bundled_topics(n)
+        self.bundled: list[tuple[int, str, str]] = []  # (channel, topic, type), bundle order
         for topic, typename in names.recorded_topics(n, bool(v['consensus']),
                                                      bool(v['ground_truth']),
                                                      bool(v['navigation']),
@@ -152,8 +158,14 @@ class RecorderNode(Node):
             self.counts[topic] = 0
             if topic in names.LATCHED_TOPICS:
                 self._subscribe(topic, typename, channel, profile)
-            else:
+            elif topic not in bundled:
                 self.pending.append((topic, typename, channel))
+            else:
+                self.bundled.append((channel, topic, typename))
+        self.bundled.sort(key=lambda c: bundled.index(c[1]))
+        if self.bundled:
+            self.pending.append((names.SAMPLES_TOPIC, BUNDLE_TYPE, -1))
+        self.bad_bundles = 0  # SAMPLES_TOPIC messages that were not the fleet's bundle
         topic, typename = PARAMETER_EVENTS
         self._events_channel = self.writer.add_connection(
             topic, typename, offered_qos(qos_profile_parameter_events))
@@ -170,7 +182,8 @@ class RecorderNode(Node):
         self.create_subscription(
             _ros_type(typename),
             topic,
-            lambda data, c=channel, t=topic, m=typename: self._write(c, t, m, data),
+            self._write_bundle if topic == names.SAMPLES_TOPIC else (
+                lambda data, c=channel, t=topic, m=typename: self._write(c, t, m, data)),
             profile,
             raw=True,
             event_callbacks=None if topic == PARAMETER_EVENTS[0] else self.guard.callbacks(topic),
@@ -184,6 +197,22 @@ class RecorderNode(Node):
             self._subscribe(topic, typename, channel, qos.CONTROL)
         self.pending = []
         return True
+
+    def _write_bundle(self, data: bytes) -> None:
+        """Write each part of a SAMPLES_TOPIC message under its own topic, in order."""
+        try:
+            parts = cdr.bundle_parts(data)
+        except ValueError:
+            parts = []
+        if len(parts) != len(self.bundled):
+            self.bad_bundles += 1
+            if self.bad_bundles == 1:
+                self.get_logger().error(
+                    f'{names.SAMPLES_TOPIC}: a message of {len(parts)} parts, not the '
+                    f'{len(self.bundled)} of this fleet: not written')
+            return
+        for (channel, topic, msgtype), part in zip(self.bundled, parts):
+            self._write(channel, topic, msgtype, part)
 
     def _write(self, channel: int, topic: str, msgtype: str, data: bytes) -> None:
         if self.closed or self.failure is not None:
@@ -269,7 +298,7 @@ class RecorderNode(Node):
         report_error = None
         if self.report_path:
             rep = {'node': '/recorder', 'run_id': self.run_id, 'written': self.counts,
-                   'not_recorded': self.not_recorded,
+                   'not_recorded': self.not_recorded, 'bad_bundles': self.bad_bundles,
                    'foreign': None if foreign is None else foreign.to_dict(),
                    'lost': lost}
             if self.failure is not None:
