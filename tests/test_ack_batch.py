@@ -11,7 +11,8 @@ import math
 from types import SimpleNamespace
 
 import pytest
-from uuv_ft_controller.ack_batch import AckBatch, batch_if_composed, REAL_TIME_HOLD_S
+from uuv_ft_controller.ack_batch import (AckBatch, batch_if_composed, REAL_TIME_ENV,
+                                         REAL_TIME_HOLD_S)
 from uuv_msgs_py import cdr
 from uuv_plant.acks import take_sync
 
@@ -76,7 +77,8 @@ def test_the_plant_takes_a_batch_as_one_acknowledgement_per_vehicle():
     ([(1, False, False, False), (2, False, False, False)], False, None),  # no acks at all
     ([(1, True, True, True), (2, True, True, True)], False, None),  # consensus: claim first
 ])
-def test_batched_only_composed_without_consensus(nodes, batched, hold):
+def test_batched_only_composed_without_consensus(nodes, batched, hold, monkeypatch):
+    monkeypatch.delenv(REAL_TIME_ENV, raising=False)
     made = [SimpleNamespace(i=i, lockstep=lock, consensus=cons, ack_samples=acks,
                             sync_pub=_Pub(), ack_batch=None)
             for i, lock, cons, acks in nodes]
@@ -130,3 +132,13 @@ def test_real_time_a_straggler_goes_alone_and_a_held_batch_goes_after_hold():
     for msg in pub.sent[1:]:
         take_sync(taken, 0, msg)
     assert taken.ack_stamp == [k - DT_NS, k, -1] and taken.acknowledged == 2
+
+
+def test_real_time_batch_off_as_a_measurement_setting(monkeypatch):
+    monkeypatch.setenv(REAL_TIME_ENV, 'off')
+    made = [SimpleNamespace(i=i, lockstep=lock, consensus=False, ack_samples=True,
+                            sync_pub=_Pub(), ack_batch=None) for i, lock in ((1, False), (2, False))]
+    assert batch_if_composed(made) is None
+    lock = [SimpleNamespace(i=i, lockstep=True, consensus=False, ack_samples=True,
+                            sync_pub=_Pub(), ack_batch=None) for i in (1, 2)]
+    assert batch_if_composed(lock) is not None  # lockstep: batched whatever the setting

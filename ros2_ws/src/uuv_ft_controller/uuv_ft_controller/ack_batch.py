@@ -21,12 +21,16 @@ sample than the one gathered goes out at once, on its own.
 from __future__ import annotations
 
 import math
+import os
 import time
 
 from uuv_msgs_py import cdr
 
 REAL_TIME_HOLD_S = 0.001
 """Real time: the longest an acknowledgement waits for the rest of its batch (wall s)."""
+REAL_TIME_ENV = 'UUV_RT_ACK_BATCH'
+"""Measurement setting: ``off`` gives each real-time controller its own acknowledgements
+(as before the batch), to compare the two."""
 
 
 class AckBatch:
@@ -83,7 +87,8 @@ def batch_if_composed(nodes: list) -> AckBatch | None:
         return None
     if all(n.lockstep for n in nodes):
         batch = AckBatch(nodes[0].sync_pub, [n.i for n in nodes])
-    elif all(not n.lockstep and n.ack_samples for n in nodes):
+    elif os.environ.get(REAL_TIME_ENV, '') != 'off' and all(
+            not n.lockstep and n.ack_samples for n in nodes):
         batch = AckBatch(nodes[0].sync_pub, [n.i for n in nodes], REAL_TIME_HOLD_S)
     else:
         return None
