@@ -125,7 +125,10 @@ def _finite_or_none(x: float) -> float | None:
 
 def finite_within(x, bound: float) -> bool:
     """Return True if every entry (a sequence of floats) is finite and |x| < bound."""
-    return all(abs(v) < bound for v in x)  # NaN compares False, inf is not < bound
+    for v in x:  # a plain loop: per message, cheaper than all() over a generator
+        if not abs(v) < bound:  # NaN compares False, inf is not < bound
+            return False
+    return True
 
 
 class ControllerNode(Node):
@@ -350,8 +353,7 @@ class ControllerNode(Node):
     # --- samples -----------------------------------------------------------------------------
     def _on_odom(self, data: bytes) -> None:
         """Take serialized Odometry of this vehicle; a non-finite or absurd one is rejected."""
-        stamp, eta_a, nu_a = cdr.odometry_from_cdr(data)
-        eta, nu = eta_a.tolist(), nu_a.tolist()
+        stamp, eta, nu = cdr.odometry_lists_from_cdr(data)
         if not (
             finite_within(eta[:2], ABSURD_POSITION_M)
             and finite_within(eta[2:], 1e3)
@@ -365,8 +367,7 @@ class ControllerNode(Node):
 
     def _on_accel(self, data: bytes) -> None:
         """Take serialized AccelStamped of this vehicle; non-finite or absurd: rejected at once."""
-        stamp, a_b = cdr.accel_from_cdr(data)
-        a_b = a_b.tolist()
+        stamp, a_b = cdr.stamped_list_from_cdr(data)
         if not finite_within(a_b, ABSURD_ACCEL):
             self._reject('acceleration', stamp, f'a_b={a_b}')
             self._accel[stamp] = None

@@ -62,6 +62,8 @@ __all__ = [
     'odometry_cdr_prefix',
     'odometry_cdr',
     'odometry_from_cdr',
+    'odometry_lists_from_cdr',
+    'stamped_list_from_cdr',
     'stamped_cdr_prefix',
     'accel_cdr',
     'accel_from_cdr',
@@ -339,6 +341,12 @@ def _stamp_ns_at(data: bytes, pos: int) -> int:
 
 def odometry_from_cdr(data: bytes) -> tuple[int, np.ndarray, np.ndarray]:
     """(stamp ns, eta, nu) of serialized Odometry, as ``messages.stamp_ns``/``odometry_arrays``."""
+    stamp, eta, nu = odometry_lists_from_cdr(data)
+    return stamp, np.array(eta), np.array(nu)
+
+
+def odometry_lists_from_cdr(data: bytes) -> tuple[int, list, list]:
+    """(stamp ns, eta, nu) of serialized Odometry as lists of 3 floats (a node's hot path)."""
     _check_le(data)
     pos = _skip_string(data, _skip_string(data, 8))
     pos += _pad(pos, 8)
@@ -346,7 +354,7 @@ def odometry_from_cdr(data: bytes) -> tuple[int, np.ndarray, np.ndarray]:
     pos += 56 + _COV_BYTES
     u, v, _, _, _, r = _SIX.unpack_from(data, 4 + pos)
     psi = quaternion_to_yaw(qx, qy, qz, qw)
-    return _stamp_ns_at(data, 0), np.array([x, y, psi]), np.array([u, v, r])
+    return _stamp_ns_at(data, 0), [x, y, psi], [u, v, r]
 
 
 def odometry_child_frame(data: bytes) -> str:
@@ -360,11 +368,17 @@ def odometry_child_frame(data: bytes) -> str:
 
 
 def _stamped_from_cdr(data: bytes) -> tuple[int, np.ndarray]:
+    stamp, six = stamped_list_from_cdr(data)
+    return stamp, np.array(six)
+
+
+def stamped_list_from_cdr(data: bytes) -> tuple[int, list]:
+    """(stamp ns, [x, y, z-angular]) of a serialized AccelStamped/WrenchStamped, as floats."""
     _check_le(data)
     pos = _skip_string(data, 8)
     pos += _pad(pos, 8)
     ax, ay, _, _, _, az = _SIX.unpack_from(data, 4 + pos)
-    return _stamp_ns_at(data, 0), np.array([ax, ay, az])
+    return _stamp_ns_at(data, 0), [ax, ay, az]
 
 
 def accel_from_cdr(data: bytes) -> tuple[int, np.ndarray]:
