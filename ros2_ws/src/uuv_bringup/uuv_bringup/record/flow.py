@@ -36,6 +36,9 @@ class Taken:
         leaves = (names.IMU,) if sensors else (names.ODOM, names.ACCEL)
         self.streams = [names.vehicle_topic(i, leaf) for i in range(1, n + 1) for leaf in leaves]
         self.latest = dict.fromkeys(self.streams, -1)
+        # The minimum over the streams and how many are at it, kept as they advance (a sample
+        # advances every stream; the minimum moves once the last of them has).
+        self._min, self._at_min = -1, len(self.latest)
         self.pub = node.create_publisher(TimeReference, names.RECORDER_TAKEN, qos.CONTROL)
         self.sent_ns = None
         self.sent_wall = 0.0
@@ -65,12 +68,17 @@ class Taken:
                 if least is not None and step > 1.5 * least:  # samples missing in between
                     self.gaps.setdefault(topic, []).append((prev, t_ns))
             self.latest[topic] = t_ns
+            if prev == self._min:
+                self._at_min -= 1
+                if self._at_min == 0:
+                    self._min = min(self.latest.values())
+                    self._at_min = sum(1 for v in self.latest.values() if v == self._min)
             if now - self.sent_wall >= TAKEN_EVERY_S:
                 self.tick(now)
 
     def taken_ns(self) -> int:
         """Return the newest stamp taken of every stream (-1: some stream has none yet)."""
-        return min(self.latest.values(), default=-1)
+        return self._min
 
     def tick(self, now: float | None = None) -> None:
         """Publish the progress if it advanced (at most every TAKEN_EVERY_S) or the heartbeat."""
