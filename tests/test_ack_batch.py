@@ -136,8 +136,8 @@ def test_real_time_a_straggler_goes_alone_and_a_held_batch_goes_after_hold():
 
 def test_real_time_batch_off_as_a_measurement_setting(monkeypatch):
     monkeypatch.setenv(REAL_TIME_ENV, 'off')
-    made = [SimpleNamespace(i=i, lockstep=lock, consensus=False, ack_samples=True,
-                            sync_pub=_Pub(), ack_batch=None) for i, lock in ((1, False), (2, False))]
+    made = [SimpleNamespace(i=i, lockstep=False, consensus=False, ack_samples=True,
+                            sync_pub=_Pub(), ack_batch=None) for i in (1, 2)]
     assert batch_if_composed(made) is None
     lock = [SimpleNamespace(i=i, lockstep=True, consensus=False, ack_samples=True,
                             sync_pub=_Pub(), ack_batch=None) for i in (1, 2)]

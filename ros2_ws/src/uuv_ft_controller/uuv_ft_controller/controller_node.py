@@ -496,7 +496,7 @@ class ControllerNode(Node):
             self.last_event_t = t
             self.wrench_pub.publish(cdr.wrench_cdr(self._wrench_prefix, t, list(out.tau)))
             self.trigger_pub.publish(
-                messages.trigger_event(
+                cdr.trigger_event_cdr(
                     self.i,
                     t,
                     self.events,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import struct
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -167,6 +168,20 @@ def test_time_reference_bytes(frame, source):
         msg.time_ref.sec, msg.time_ref.nanosec = divmod(ref_ns, 1_000_000_000)
         _check_bytes(cdr.time_reference_cdr(stamp_ns, frame, ref_ns, source), msg)
         assert cdr.sync_from_cdr(serialize_message(msg)) == (stamp_ns, ref_ns, source)
+
+
+@pytest.mark.parametrize('i', VEHICLES)
+@pytest.mark.parametrize('cause', ['initial', 'chi>=L', 'time', ''])
+def test_trigger_event_bytes(i, cause):
+    """The controller's trigger events as CDR bytes read back as messages.trigger_event's."""
+    for args in ((0.0, 1, 0.5, 10.0, 0.0, 0.0), (12.34, 17, -3.25e4, 1e-3, 0.51, 123.456),
+                 (3e5 + 1e-9, 1234, float('nan'), 5.0, 1.0, float('inf'))):
+        t, index, chi, L, inter, e0 = args
+        msg = messages.trigger_event(i, t, index, chi, L, inter, e0, cause)
+        fast = cdr.trigger_event_cdr(i, t, index, chi, L, inter, e0, cause)
+        ref = serialize_message(msg)
+        assert len(fast) == len(ref) and fast[:4] == cdr.CDR_HEADER
+        assert deserialize_message(fast, DiagnosticArray) == msg
 
 
 @pytest.mark.parametrize('sizes', [[], [1], [724, 96, 724, 96], [3, 0, 5]])

@@ -73,6 +73,9 @@ __all__ = [
     'sync_from_cdr',
     'time_reference_cdr',
     'bundle_cdr',
+    'trigger_fields',
+    'event_cdr',
+    'trigger_event_cdr',
     'bundle_parts',
     'clock_cdr',
     'stamp_from_cdr',
@@ -270,6 +273,49 @@ def time_reference_cdr(stamp_ns: int, frame_id: str, ref_ns: int, source: str) -
     tail = _cdr_string(8 + len(head) + 8, source)
     return (CDR_HEADER + _STAMP.pack(*divmod(stamp_ns, _NS_PER_S)) + head
             + _STAMP.pack(*divmod(ref_ns, _NS_PER_S)) + tail)
+
+
+def trigger_fields(index: int, t_s: float, chi: float, L: float, inter_event_s: float,
+                   e0_norm: float, cause: str) -> tuple[str, tuple[str, ...]]:
+    """Return (status message, values as text in :data:`TRIGGER_KEYS` order) of a trigger event."""
+    vals = (str(index), f'{t_s:.6f}', f'{chi:.9g}', f'{L:.9g}', f'{inter_event_s:.6f}',
+            f'{e0_norm:.9g}', cause)
+    return f'event {index} at t={t_s:.3f} s: {cause} (chi={chi:.4g}, L={L:.4g})', vals
+
+
+def event_cdr(i: int, t_s: float, leaf: str, message: str, keys, vals) -> bytes:
+    """
+    Return the CDR bytes of a diagnostic_msgs/DiagnosticArray event of vehicle i.
+
+    As ``messages._vehicle_event``: stamp t_s, frame ``uuv_i/base_link``, one status (level OK,
+    name ``uuv_i/<leaf>``, ``message``, hardware_id ``uuv_i``) whose values are ``keys`` and
+    ``vals`` (text).
+    """
+    name = vehicle_name(i)
+    out = [_STAMP.pack(*stamp_parts(t_s))]
+    pos = 8
+
+    def put(piece: bytes) -> None:
+        nonlocal pos
+        out.append(piece)
+        pos += len(piece)
+
+    put(_cdr_string(pos, base_frame(i)))
+    put(b'\x00' * _pad(pos, 4) + _U32.pack(1) + b'\x00')  # one status, level OK (0)
+    for text in (f'{name}/{leaf}', message, name):
+        put(_cdr_string(pos, text))
+    put(b'\x00' * _pad(pos, 4) + _U32.pack(len(keys)))
+    for k, v in zip(keys, vals):
+        put(_cdr_string(pos, k))
+        put(_cdr_string(pos, v))
+    return CDR_HEADER + b''.join(out)
+
+
+def trigger_event_cdr(i: int, t_s: float, index: int, chi: float, L: float,
+                      inter_event_s: float, e0_norm: float, cause: str) -> bytes:
+    """Return the CDR bytes of ``messages.trigger_event`` (same arguments)."""
+    message, vals = trigger_fields(index, t_s, chi, L, inter_event_s, e0_norm, cause)
+    return event_cdr(i, t_s, 'trigger', message, TRIGGER_KEYS, vals)
 
 
 def bundle_cdr(parts: list[bytes]) -> bytes:

@@ -16,7 +16,8 @@ from nav_msgs.msg import Odometry, Path
 import numpy as np
 from sensor_msgs.msg import TimeReference
 
-from .cdr import BROADCAST_KEYS, CHANNEL_KEYS, stamp_parts, SYNC_DONE, TRIGGER_KEYS
+from .cdr import (BROADCAST_KEYS, CHANNEL_KEYS, stamp_parts, SYNC_DONE, trigger_fields,
+                  TRIGGER_KEYS)
 from .cdr import quaternion_to_yaw as _yaw
 from .cdr import yaw_to_quaternion
 from .names import base_frame, vehicle_name, WORLD_FRAME
@@ -137,18 +138,8 @@ def trigger_event(
     e0_norm: float,
     cause: str,
 ) -> DiagnosticArray:
-    vals = (
-        index,
-        f'{t_s:.6f}',
-        f'{chi:.9g}',
-        f'{L:.9g}',
-        f'{inter_event_s:.6f}',
-        f'{e0_norm:.9g}',
-        cause,
-    )
-    return _vehicle_event(
-        i, t_s, 'trigger', f'event {index} at t={t_s:.3f} s: {cause} (chi={chi:.4g}, L={L:.4g})',
-        TRIGGER_KEYS, vals)
+    message, vals = trigger_fields(index, t_s, chi, L, inter_event_s, e0_norm, cause)
+    return _vehicle_event(i, t_s, 'trigger', message, TRIGGER_KEYS, vals)
 
 
 def broadcast_event(i: int, t_s: float, seq: int, drift_m: float, threshold_m: float,
