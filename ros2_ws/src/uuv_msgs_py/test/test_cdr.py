@@ -324,3 +324,12 @@ def test_latched_parsers_refuse_corrupt_bytes():
     for parse in (cdr.path_from_cdr, cdr.formation_from_cdr, cdr.string_from_cdr):
         with pytest.raises(ValueError, match='little-endian'):
             parse(b'\x00\x00\x00\x00' + bytes(path[4:]))
+
+
+def test_the_bundle_is_on_unless_the_measurement_setting_says_off(monkeypatch):
+    monkeypatch.delenv(names.BUNDLE_ENV, raising=False)
+    assert names.samples_bundled()
+    assert names.bundled_topics(2) == ['/uuv_1/odom', '/uuv_1/accel', '/uuv_2/odom',
+                                       '/uuv_2/accel']
+    monkeypatch.setenv(names.BUNDLE_ENV, 'off')
+    assert not names.samples_bundled()

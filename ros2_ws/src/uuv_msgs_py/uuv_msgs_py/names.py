@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import os
+
 __all__ = [
     'RECORDER_TAKEN',
     'SAMPLES_TOPIC',
     'bundled_topics',
+    'samples_bundled',
+    'BUNDLE_ENV',
     'WORLD_FRAME',
     'vehicle_name',
     'base_frame',
@@ -84,6 +88,16 @@ UInt8MultiArray, not recorded itself; :func:`uuv_msgs_py.cdr.bundle_cdr`): the C
 every vehicle's odometry and acceleration as published on their topics, in the order of
 :func:`bundled_topics`. The recorder writes each under its own topic; the controllers
 subscribe their own vehicle's topics as before (not with a ``sensors`` section)."""
+
+
+BUNDLE_ENV = 'UUV_RECORD_BUNDLE'
+"""Measurement setting: ``off`` (in every node's environment) makes the recorder subscribe the
+odometry and acceleration topics themselves again, no :data:`SAMPLES_TOPIC`."""
+
+
+def samples_bundled() -> bool:
+    """Return True unless :data:`BUNDLE_ENV` is ``off`` (plant and recorder read it alike)."""
+    return os.environ.get(BUNDLE_ENV, '') != 'off'
 
 
 def bundled_topics(n: int) -> list[str]:

@@ -210,7 +210,7 @@ class PlantNode(Node):
         # SAMPLES_TOPIC: the same bytes), not from the N + N topics; not with a sensors section.
         self.bundle_pub = None
         self.bundled = 0  # samples sent on it
-        if self.record and self.sensors is None:
+        if self.record and self.sensors is None and names.samples_bundled():
             self.bundle_pub = self.create_publisher(UInt8MultiArray, names.SAMPLES_TOPIC,
                                                     qos.SENSOR)
         self.stream_keys = [k for k in self.published if k.endswith(

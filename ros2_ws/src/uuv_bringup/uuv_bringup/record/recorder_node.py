@@ -146,7 +146,7 @@ class RecorderNode(Node):
         self.pending: list[tuple[str, str, int]] = []
         # Odometry and acceleration come in one message per sample from the plant (names.
         # SAMPLES_TOPIC), each part written under its own topic (not with a sensors section).
-        bundled = [] if v['sensors'] else names.bundled_topics(n)
+        bundled = [] if v['sensors'] or not names.samples_bundled() else names.bundled_topics(n)
         self.bundled: list[tuple[int, str, str]] = []  # (channel, topic, type), bundle order
         for topic, typename in names.recorded_topics(n, bool(v['consensus']),
                                                      bool(v['ground_truth']),
