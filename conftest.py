@@ -133,6 +133,35 @@ def pytest_runtest_protocol(item, nextitem):
         yield
 
 
+HEAVY_FIRST = (
+    'tests/test_stalls.py', 'tests/test_tools.py', 'tests/test_faults.py', 'tests/test_modes.py',
+    'tests/test_bench.py', 'ros2_ws/src/uuv_bringup/test/test_path_separation.py',
+    'ros2_ws/src/uuv_bringup/test/test_closed_loop.py', 'tests/test_multihost.py',
+    'tests/test_viewer.py', 'tests/test_isolation.py', 'tests/test_consensus_graph.py',
+    'ros2_ws/src/uuv_ft_controller/test/test_scalar.py',
+    'ros2_ws/src/uuv_bringup/test/test_lint.py', 'tests/test_path_graph.py',
+)
+"""The modules that take longest (wall s on 2 cores, session 9's suite; docs/faults.md, "Test
+settings"), longest first. The workers take whole modules in collection order (pytest.ini:
+``--dist=loadscope --no-loadscope-reorder``), so these start first and the short ones fill the
+end: an ordering only; no test's result depends on it."""
+
+
+def pytest_collection_modifyitems(config, items):
+    """Put the modules of :data:`HEAVY_FIRST` first, in its order; the rest keep theirs."""
+    rank = {name: k for k, name in enumerate(HEAVY_FIRST)}
+
+    def key(item):
+        path = Path(str(item.fspath)).resolve()
+        try:
+            rel = path.relative_to(REPO).as_posix()
+        except ValueError:
+            rel = ''
+        return rank.get(rel, len(rank))
+
+    items.sort(key=key)  # stable: the order inside a module, and of the rest, is kept
+
+
 def run(cmd: list[str], env: dict | None = None,
         timeout: float = 240) -> subprocess.CompletedProcess:
     """Run a command from the checkout, capturing its output as text."""
