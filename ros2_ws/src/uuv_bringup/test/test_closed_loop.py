@@ -89,10 +89,12 @@ def test_lossy_link_converges_with_the_applied_wrench_and_robust_trigger(p):
 
     With the plant's echo of the applied wrench feeding the observer and e0 (the default), every
     vehicle settles about as fast as without losses; fed the commanded wrench instead, the
-    vehicles whose first wrench was lost are late or lost (docs/triggers.md).
+    vehicles whose first wrench was lost are late or lost (docs/triggers.md). The first 60 s of
+    the 154 s mission: settled by 10 s and held for 50, or late (after 30 s) or never.
     """
     base = load_scenario(REPO / 'scenarios' / 'paper.yaml')
-    lossy = replace(base, link=LinkSpec(p, 0.0, 0), gains=replace(base.gains, trigger='robust'))
+    lossy = replace(base, duration_s=60.0, link=LinkSpec(p, 0.0, 0),
+                    gains=replace(base.gains, trigger='robust'))
     res = simulate(lossy)
     assert int(res.link_dropped.sum()) > 50  # the link did drop messages
     settle = [settling_index(res.position_error[:, i], 0.1) for i in range(3)]
