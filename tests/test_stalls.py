@@ -215,25 +215,23 @@ def test_a_lockstep_run_counts_nothing_lost(shared_run):
 def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
         tmp_path, ros_env):
     """
-    Real time x4, an event every sample; the recorder paused 0.3 s in, till t = 20 s simulated.
+    Real time x8, an event every sample; the recorder paused 0.3 s in, till t = 30 s simulated.
 
-    Some 1970 samples a stream are published while it is paused (and as many events as the
+    Some 2800 samples a stream are published while it is paused (and as many events as the
     controllers, behind the wall clock under load, take: over 1000 unless they take less than
-    half): the publishers' history (1000) keeps the last ones for it, the rest is lost. It
+    a third): the publishers' history (1000) keeps the last ones for it, the rest is lost. It
     resumes with 6 s of the mission to go: what it has not taken of the history when a
     publisher ends is lost too (counted the same), the rest is a hole inside the stream; one
     that delivers nothing after the pause leaves a bag that ends early (analyze_bag: partial).
-    ``--ack-timeout 60``: a controller starved of the CPU is not declared dead;
-    ``--recorder-timeout 300``: nor the paused recorder. x4 till 20 s, not x8 till 30 s (session
-    9): past about 2000 messages a reader has not acknowledged, Fast DDS's publish costs 5-10
-    times more (docs/faults.md), and the x8 run took 60 s of the suite's exclusive time.
+    ``--ack-timeout 60``: a controller starved of the CPU at x8 is not declared dead;
+    ``--recorder-timeout 300``: nor the paused recorder.
     """
     sc = tmp_path / 'time.yaml'
     sc.write_text((REPO / 'scenarios' / 'paper.yaml').read_text().replace(
         '  trigger: event', '  trigger: time'))
     out = tmp_path / 'rt'
-    proc = start_fleet(['--scenario', str(sc), '--real-time', '--rate-factor', '4',
-                        '--duration', '26', '--ack-timeout', '60', '--recorder-timeout', '300',
+    proc = start_fleet(['--scenario', str(sc), '--real-time', '--rate-factor', '8',
+                        '--duration', '36', '--ack-timeout', '60', '--recorder-timeout', '300',
                         '--quiet'], ros_env, out)
     try:
         wait_for(lambda: mission_started(out), 120, 'the mission start')
@@ -241,9 +239,9 @@ def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
         pid = node_pid(proc, 'uuv_bringup.record.recorder_node')
         os.kill(pid, signal.SIGSTOP)
         try:  # the plant's progress lines come every 10 s simulated
-            # The plant may slow once the history is full (20 -> 30 s took 10 s of wall at x8,
+            # Once the history is full the plant slows (20 -> 30 s took 10 s of wall at x8,
             # session 9; docs/faults.md): minutes under load, so long waits on both sides.
-            wait_for(lambda: _progress_s(out) >= 20.0, 280, 'the plant at t = 20 s')
+            wait_for(lambda: _progress_s(out) >= 30.0, 280, 'the plant at t = 30 s')
         finally:
             os.kill(pid, signal.SIGCONT)
         _, stderr = proc.communicate(timeout=300)
