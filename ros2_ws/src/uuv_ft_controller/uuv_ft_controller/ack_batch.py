@@ -11,10 +11,10 @@ same things. Not used with consensus (a broadcast claim must precede the acknowl
 the same topic).
 
 Real time with ``acknowledge_samples`` (``--measure-response``): a late controller skips to
-the newest sample, so a gathering may never be complete. There a batch also goes out once
-its first acknowledgement has waited :data:`REAL_TIME_HOLD_S` (the response it adds is
-bounded by that), when a vehicle acknowledges a newer sample (the rest skipped this one), and
-from the spin loop's hook (:meth:`AckBatch.flush_stale`); an acknowledgement of an older
+the newest sample, so a gathering may never be complete. There a batch also goes out with
+the first acknowledgement that comes after its first one has waited :data:`REAL_TIME_HOLD_S`,
+when a vehicle acknowledges a newer sample (the rest skipped this one), and from the spin
+loop's hook (:meth:`AckBatch.flush_stale`, every 0.1 s); an acknowledgement of an older
 sample than the one gathered goes out at once, on its own.
 """
 
