@@ -142,3 +142,17 @@ def test_real_time_batch_off_as_a_measurement_setting(monkeypatch):
     lock = [SimpleNamespace(i=i, lockstep=True, consensus=False, ack_samples=True,
                             sync_pub=_Pub(), ack_batch=None) for i in (1, 2)]
     assert batch_if_composed(lock) is not None  # lockstep: batched whatever the setting
+
+
+def test_real_time_the_rest_of_a_held_sample_goes_when_its_last_vehicle_acknowledges():
+    """A batch sent after the hold: the other vehicles of that sample complete it at once."""
+    pub = _Pub()
+    batch = _rt_batch(pub, [1, 2, 3], hold_s=0.0)
+    k = 3 * DT_NS
+    batch.ack(1, k, 0.0)  # held 0 s: out with its own acknowledgement
+    batch.hold_s = 1.0
+    batch.ack(2, k, 0.0)
+    assert len(pub.sent) == 1
+    batch.ack(3, k, 0.0)  # every vehicle of k has acknowledged: out now, not at k + 1
+    assert len(pub.sent) == 2
+    assert [i for i, _ in cdr.batch_refs(cdr.sync_from_cdr(pub.sent[1])[2])] == [2, 3]

@@ -42,8 +42,9 @@ class AckBatch:
         self.vehicles = list(vehicles)
         self.hold_s = float(hold_s)
         self._stamp: int | None = None  # the sample being gathered (ns)
-        self._refs: dict[int, float] = {}  # vehicle -> last wrench stamp (s)
-        self._opened = 0.0  # wall clock of the gathering's first acknowledgement
+        self._refs: dict[int, float] = {}  # vehicle -> last wrench stamp (s), not sent yet
+        self._acked = 0  # vehicles that acknowledged _stamp, sent or not
+        self._opened = 0.0  # wall clock of the first acknowledgement in _refs
         self.sent = 0
 
     def ack(self, i: int, stamp: int, last_wrench_t: float) -> None:
@@ -55,19 +56,20 @@ class AckBatch:
                 return
             if partial:
                 self.flush()  # real time: the rest of that sample's vehicles skipped it
-            self._stamp, self._refs = stamp, {}
+            self._stamp, self._refs, self._acked = stamp, {}, 0
         if not self._refs and partial:
             self._opened = time.monotonic()
         self._refs[i] = last_wrench_t
-        if len(self._refs) == len(self.vehicles) or (
+        self._acked += 1
+        if self._acked == len(self.vehicles) or (
                 partial and time.monotonic() - self._opened >= self.hold_s):
             self.flush()
 
     def flush(self) -> None:
-        """Send what has been gathered (nothing if nothing)."""
+        """Send what has been gathered and not sent yet (nothing if nothing)."""
         if self._refs:
             self._send(self._stamp, self._refs)
-        self._stamp, self._refs = None, {}
+        self._refs = {}
 
     def flush_stale(self) -> None:
         """Real time: send a gathering whose first acknowledgement has waited ``hold_s``."""
