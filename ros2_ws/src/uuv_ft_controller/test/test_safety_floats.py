@@ -70,5 +70,10 @@ def test_evaluate1_with_its_kept_segment_is_a_fresh_evaluation():
     kept = PathReference(path)
     rng = np.random.default_rng(3)
     ts = np.concatenate([np.arange(0.0, 80.0, 0.01), rng.uniform(0.0, 300.0, 500)])
-    for t in ts.tolist():
-        assert kept.evaluate1(t) == PathReference(path).evaluate1(t)
+    fresh = PathReference(path)  # its grid blocks cached alike, its segment never kept
+    for k, t in enumerate(ts.tolist()):
+        fresh._seg = None
+        got = kept.evaluate1(t)
+        assert got == fresh.evaluate1(t)
+        if k % 16 == 0 or k >= 8000:  # a new object (no cache at all): 1 ms each
+            assert got == PathReference(path).evaluate1(t)
