@@ -274,11 +274,15 @@ def children_of(pid: int) -> list[int]:
     return out
 
 
-def wait_for(pred, timeout, what):
+def wait_for(pred, timeout, what, proc=None):
+    """Poll ``pred`` every 0.1 s for ``timeout`` s; fail at once if ``proc`` has ended."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if pred():
             return
+        if proc is not None and proc.poll() is not None:
+            err = proc.stderr.read()[-2000:] if proc.stderr else ''
+            raise AssertionError(f'run_fleet ended (exit {proc.returncode}) before {what}: {err}')
         time.sleep(0.1)
     raise AssertionError(f'timed out waiting for {what}')
 

@@ -173,7 +173,7 @@ def test_real_time_consensus_broadcasts_are_echoable(tmp_path):
     out = tmp_path / 'bag'
     proc = start_fleet(['--scenario', str(sc), '--real-time', '--duration', '30'], env, out)
     try:
-        wait_for(lambda: mission_started(out), 120, 'the mission to start')
+        wait_for(lambda: mission_started(out), 120, 'the mission to start', proc)
         echo = run([sys.executable, str(REPO / 'scripts' / 'echo_topic.py'),
                     '/uuv_2/broadcast_trigger', '--domain-id', env['ROS_DOMAIN_ID'],
                     '--count', '2', '--wait', '20'], env, timeout=60)

@@ -363,7 +363,7 @@ def test_disk_filled_by_another_writer_names_every_node(small_disk, tmp_path, ro
 
     filler = threading.Thread(target=fill, daemon=True)
     try:
-        wait_for(lambda: mission_started(out), 120, 'the mission to start')
+        wait_for(lambda: mission_started(out), 120, 'the mission to start', proc)
         bag = out / 'run.mcap'  # a first chunk on disk: the bag keeps something
         wait_for(lambda: bag.is_file() and bag.stat().st_size > 4096, 60, 'a first chunk')
         filler.start()

@@ -184,7 +184,7 @@ def test_real_time_sigint_mid_run_leaves_a_readable_bag(tmp_path, ros_env):
 
     out = tmp_path / 'bag'
     proc = start_fleet(['--real-time', '--duration', '60'], ros_env, out)
-    wait_for(lambda: mission_started(out), 120, 'the mission to start')
+    wait_for(lambda: mission_started(out), 120, 'the mission to start', proc)
     time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=30)
@@ -204,7 +204,7 @@ def test_real_time_dead_controller_is_noticed_and_named(tmp_path, ros_env):
     out = tmp_path / 'bag'
     proc = start_fleet(['--real-time', '--duration', '6', '--ack-timeout', '3', '--separate'],
                        ros_env, out)
-    wait_for(lambda: mission_started(out), 120, 'the mission to start')
+    wait_for(lambda: mission_started(out), 120, 'the mission to start', proc)
     kill_controller(proc, 'uuv_2')
     _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 3, stderr
@@ -254,7 +254,7 @@ def test_echo_topic_prints_trigger_events_of_a_running_fleet(tmp_path, ros_env):
     out = tmp_path / 'bag'
     proc = start_fleet(['--real-time', '--duration', '20', '--no-record'], ros_env, out)
     try:
-        wait_for(lambda: mission_started(out), 120, 'the mission to start')
+        wait_for(lambda: mission_started(out), 120, 'the mission to start', proc)
         echo = run([sys.executable, str(REPO / 'scripts' / 'echo_topic.py'), '/uuv_1/trigger',
                     '--domain-id', ros_env['ROS_DOMAIN_ID'], '--count', '2', '--wait', '20'],
                    ros_env, timeout=60)

@@ -48,7 +48,7 @@ def paused_run(tmp_path: Path, env, module: str, pause_s: float, *args: str,
     out = tmp_path / 'paused'
     proc = start_fleet([*MISSION, *args], env, out)
     try:
-        wait_for(lambda: mission_started(out), 120, 'the mission start')
+        wait_for(lambda: mission_started(out), 120, 'the mission start', proc)
         time.sleep(after_s)
         pid = node_pid(proc, module)
         os.kill(pid, signal.SIGSTOP)
@@ -234,7 +234,7 @@ def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
                         '--duration', '36', '--ack-timeout', '60', '--recorder-timeout', '300',
                         '--quiet'], ros_env, out)
     try:
-        wait_for(lambda: mission_started(out), 120, 'the mission start')
+        wait_for(lambda: mission_started(out), 120, 'the mission start', proc)
         time.sleep(0.3)
         pid = node_pid(proc, 'uuv_bringup.record.recorder_node')
         os.kill(pid, signal.SIGSTOP)
