@@ -298,14 +298,18 @@ def test_bag_fills_a_small_disk(split, small_disk, tmp_path, ros_env):
     """
     128 KiB: the bag (about 35 KB per simulated second) fills it within about 4 s of a 10 s run.
 
+    In real time: the recorder closes a chunk every 0.5 s of wall (flush_every_s), so a chunk
+    holds 0.5 s of the mission whatever the machine's speed. In lockstep at RTF 10-20 one
+    chunk held 5-10 s, more than the disk, and the bag kept nothing past t = 0 (session 10).
+
     Exit 5; the last line says when, how far the bag is kept, and how to repair it; no
     traceback; the bag on disk reads as partial with exactly the messages reported, up to
     the reported time and without a gap, and repair_bag.py makes it complete.
     """
     disk = small_disk('128k')
     out = disk / 'run'
-    proc = run(run_fleet_cmd('--duration', '10', '--quiet', '--out', str(out), *split),
-               ros_env, timeout=120)
+    proc = run(run_fleet_cmd('--real-time', '--duration', '10', '--quiet', '--out', str(out),
+                             *split), ros_env, timeout=120)
     assert proc.returncode == 5, proc.stdout + proc.stderr
     _no_traceback(proc, out)
     lines = proc.stderr.strip().splitlines()
