@@ -28,8 +28,10 @@ here gave 1.18-1.38.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -183,13 +185,27 @@ def test_a_bag_without_parameter_events_has_no_changes(tmp_path):
 
 # --------------------------------------------------------------------------- the graph
 
-DURATION_S = 150.0
-"""Lockstep runs at about 4-12 times real time here (composed controllers: 10 in session 9's
-bench): some 12-40 s of wall clock, enough for the five set_param runs after the change."""
+DURATION_S = 100.0
+"""The mission (lockstep); the change lands some 1-5 s after CHANGE_AFTER_S."""
 CHANGE_AFTER_S = 10.0
-"""The change is asked for once the launcher reports this much simulated time; it landed 18-27 s
-later at 4-8 times real time (set_param.py starts rclpy and discovers the node: 2-3 s of wall
-clock). A 100 s mission ended before the refused ones once (session 9, composed: RTF 10)."""
+"""The change is asked for once the launcher reports this much simulated time. The plant is
+paused (SIGSTOP) while the five set_param runs go on (each starts rclpy and discovers the node:
+2-3 s of wall clock), so a fast graph cannot end the mission first: at RTF 10-25 a 100 s and
+then a 150 s mission did (sessions 9 and 10) while the mission ran on meanwhile."""
+
+
+def _plant_pid(proc) -> int:
+    """Return the pid of run_fleet's plant process."""
+    from conftest import children_of
+
+    for k in children_of(proc.pid):
+        try:
+            cmd = Path(f'/proc/{k}/cmdline').read_bytes()
+        except OSError:
+            continue
+        if b'uuv_plant.plant_node' in cmd:
+            return k
+    raise AssertionError('no plant process')
 
 
 def _set_params(env, *calls: tuple[str, ...]) -> list[subprocess.CompletedProcess]:
@@ -231,19 +247,26 @@ def _trigger_events(bag: Path, topic: str) -> list[tuple[float, str]]:
 
 def test_raising_L_mid_run_is_validated_recorded_and_cuts_the_event_rate(tmp_path, ros_env):
     out = tmp_path / 'bag'
-    proc = subprocess.Popen(run_fleet_cmd('--duration', str(DURATION_S), '--out', str(out)),
+    # --ack-timeout 60: the plant, paused below, does not count the pause against them.
+    proc = subprocess.Popen(run_fleet_cmd('--duration', str(DURATION_S), '--ack-timeout', '60',
+                                          '--out', str(out)),
                             env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, cwd=REPO, start_new_session=True)
     try:
         head = _wait_progress(proc, CHANGE_AFTER_S, 180)
         assert f'ROS_DOMAIN_ID={ros_env["ROS_DOMAIN_ID"]}' in head[0]  # what a user reads
-        (ok,) = _set_params(ros_env, ('/uuv_1/controller', 'gains.L', '100'))
-        # Then four refused ones at once, each with its reason on one line; the run goes on.
-        low, fixed, word, absent = _set_params(
-            ros_env, ('/uuv_1/controller', 'gains.L', '-1'),
-            ('/uuv_2/controller', 'gains.alpha', '2'),
-            ('/uuv_3/controller', 'gains.trigger', 'often'),
-            ('/uuv_9/controller', 'gains.L', '5', '--timeout', '2'))
+        plant = _plant_pid(proc)
+        os.kill(plant, signal.SIGSTOP)  # the mission waits; the controllers answer meanwhile
+        try:
+            (ok,) = _set_params(ros_env, ('/uuv_1/controller', 'gains.L', '100'))
+            # Then four refused ones at once, each with its reason on one line.
+            low, fixed, word, absent = _set_params(
+                ros_env, ('/uuv_1/controller', 'gains.L', '-1'),
+                ('/uuv_2/controller', 'gains.alpha', '2'),
+                ('/uuv_3/controller', 'gains.trigger', 'often'),
+                ('/uuv_9/controller', 'gains.L', '5', '--timeout', '2'))
+        finally:
+            os.kill(plant, signal.SIGCONT)  # and the run goes on
         stdout, stderr = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
