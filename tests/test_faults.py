@@ -86,16 +86,16 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
     """
     SIGKILL one node 0.5 s into the mission: one line says which, the signal, when, the bag.
 
-    Said on stderr, the only line of the run's output (--quiet): nothing before it. A 10 s
-    mission: 0.5 s of wall is mid-mission at a real-time factor up to 20 (30 s for the
-    composed controllers, whose mission ran over within 0.5 s once, from a fresh clone).
+    Said on stderr, the only line of the run's output (--quiet): nothing before it. The
+    mission must still run 0.5 s of wall in: 60 s where the kill ends the run (plant,
+    recorder), 30 s where the mission runs on to its end (10 s missions ran over within 0.5 s
+    from fresh clones: RTF over 20).
     """
     needle, status, head = KILLS[kind]
     out = tmp_path / 'run'
     layout = ['--separate'] if kind == 'controller' else []  # one controller's own process
-    # composed, the paper mission runs at up to RTF 20: 10 s could be over 0.5 s in
-    duration = '30' if kind == 'controllers' else '10'
-    proc = _start(['--duration', duration, '--ack-timeout', '3', '--quiet', *layout], ros_env,
+    end_s = 60.0 if kind in ('plant', 'recorder') else 30.0
+    proc = _start(['--duration', f'{end_s:g}', '--ack-timeout', '3', '--quiet', *layout], ros_env,
                   out)
     _wait_for(lambda: _mission_started(out), 120, 'the mission to start')
     time.sleep(0.5)
@@ -111,7 +111,7 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
         for node in rep['dead_controllers']:  # in the order the plant declared them
             assert (f'{node} killed by SIGKILL (its process /controllers), declared dead by the '
                     'plant at t = ') in line, line
-        assert 'the mission ran on to t = 30.000 s' in line and line.endswith('bag complete')
+        assert f'the mission ran on to t = {end_s:.3f} s' in line and line.endswith('bag complete')
         return
     t = float(line[len(head):].split()[0])
     odom = read_bag(out, lambda topic: topic.endswith('/odom')).times.values()
@@ -125,13 +125,14 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
     if kind == 'controller':  # declared at the sample it stopped answering, mid-mission
         rep = json.loads((out / 'reports' / 'plant.json').read_text())
         assert rep['dead_controllers'] == ['/uuv_2/controller']
-        assert 0 < t < 10.0 and 'its last message in the bag at t = ' in line, line
-        assert 'the mission ran on to t = 10.000 s' in line, line
+        assert 0 < t < end_s and 'its last message in the bag at t = ' in line, line
+        assert f'the mission ran on to t = {end_s:.3f} s' in line, line
         a = bag_analysis.analyze_bag(out)
-        assert a.metrics['vehicles']['uuv_2']['samples'] == 1001  # the mission ran to its end
+        samples = round(end_s * 100) + 1
+        assert a.metrics['vehicles']['uuv_2']['samples'] == samples  # it ran to its end
     else:  # the plant: the bag's end is its death; the reference: the mission ran to its end
         assert t == round(last_odom * 1e-9, 3)
-        assert (t < 10.0) if kind == 'plant' else (t == 10.0), line
+        assert (t < end_s) if kind == 'plant' else (t == end_s), line
 
 
 def test_recorder_sigkill_loses_at_most_a_second_and_repairs(tmp_path, ros_env):

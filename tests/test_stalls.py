@@ -215,7 +215,7 @@ def test_a_lockstep_run_counts_nothing_lost(shared_run):
 def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
         tmp_path, ros_env):
     """
-    Real time x8, an event every sample; the recorder paused 0.3 s in, till t = 30 s simulated.
+    Real time x4, an event every sample; the recorder paused 0.3 s in, till t = 30 s simulated.
 
     Some 2800 samples a stream are published while it is paused (and as many events as the
     controllers, behind the wall clock under load, take: over 1000 unless they take less than
@@ -223,14 +223,17 @@ def test_a_real_time_recorder_paused_past_its_history_counts_every_lost_message(
     resumes with 6 s of the mission to go: what it has not taken of the history when a
     publisher ends is lost too (counted the same), the rest is a hole inside the stream; one
     that delivers nothing after the pause leaves a bag that ends early (analyze_bag: partial).
-    ``--ack-timeout 60``: a controller starved of the CPU at x8 is not declared dead;
-    ``--recorder-timeout 300``: nor the paused recorder.
+    ``--ack-timeout 60``: a controller starved of the CPU is not declared dead;
+    ``--recorder-timeout 300``: nor the paused recorder. x4, not x8 (session 10): since the
+    recorder takes one bundle per sample the plant keeps x8's pace while the recorder is
+    paused, and in a fresh clone's suite the controllers then took under a third of the
+    samples: no event stream overflowed.
     """
     sc = tmp_path / 'time.yaml'
     sc.write_text((REPO / 'scenarios' / 'paper.yaml').read_text().replace(
         '  trigger: event', '  trigger: time'))
     out = tmp_path / 'rt'
-    proc = start_fleet(['--scenario', str(sc), '--real-time', '--rate-factor', '8',
+    proc = start_fleet(['--scenario', str(sc), '--real-time', '--rate-factor', '4',
                         '--duration', '36', '--ack-timeout', '60', '--recorder-timeout', '300',
                         '--quiet'], ros_env, out)
     try:
