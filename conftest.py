@@ -274,6 +274,18 @@ def children_of(pid: int) -> list[int]:
     return out
 
 
+def node_pid(proc, needle: str) -> int:
+    """Return the pid of run_fleet's child process whose command line holds ``needle``."""
+    for k in children_of(proc.pid):
+        try:
+            cmd = Path(f'/proc/{k}/cmdline').read_bytes().replace(b'\0', b' ').decode()
+        except OSError:
+            continue
+        if needle in cmd:
+            return k
+    raise AssertionError(f'no process with {needle!r}')
+
+
 def wait_for(pred, timeout, what, proc=None):
     """Poll ``pred`` every 0.1 s for ``timeout`` s; fail at once if ``proc`` has ended."""
     deadline = time.monotonic() + timeout

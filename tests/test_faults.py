@@ -18,6 +18,7 @@ import time
 from conftest import children_of as _children
 from conftest import LOCKSTEP_RUN, REPO, run, run_fleet_cmd
 from conftest import mission_started as _mission_started
+from conftest import node_pid
 from conftest import start_fleet as _start
 from conftest import wait_for as _wait_for
 import pytest
@@ -71,16 +72,6 @@ KILLS = {
 }
 
 
-def _node_pid(proc, needle: str) -> int:
-    for k in _children(proc.pid):
-        try:
-            if needle in Path(f'/proc/{k}/cmdline').read_bytes().replace(b'\0', b' ').decode():
-                return k
-        except OSError:
-            continue
-    raise AssertionError(f'no process with {needle!r}')
-
-
 @pytest.mark.parametrize('kind', list(KILLS))
 def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_env):
     """
@@ -99,7 +90,7 @@ def test_a_killed_node_of_each_kind_gives_one_complete_line(kind, tmp_path, ros_
                   out)
     _wait_for(lambda: _mission_started(out), 120, 'the mission to start')
     time.sleep(0.5)
-    os.kill(_node_pid(proc, needle), signal.SIGKILL)
+    os.kill(node_pid(proc, needle), signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == status, stderr
     lines = stderr.strip().splitlines()

@@ -36,7 +36,7 @@ import subprocess
 import sys
 import time
 
-from conftest import REPO, run_fleet_cmd
+from conftest import node_pid, REPO, run_fleet_cmd
 import matplotlib.axes
 import numpy as np
 import pytest
@@ -194,20 +194,6 @@ paused (SIGSTOP) while the five set_param runs go on (each starts rclpy and disc
 then a 150 s mission did (sessions 9 and 10) while the mission ran on meanwhile."""
 
 
-def _plant_pid(proc) -> int:
-    """Return the pid of run_fleet's plant process."""
-    from conftest import children_of
-
-    for k in children_of(proc.pid):
-        try:
-            cmd = Path(f'/proc/{k}/cmdline').read_bytes()
-        except OSError:
-            continue
-        if b'uuv_plant.plant_node' in cmd:
-            return k
-    raise AssertionError('no plant process')
-
-
 def _set_params(env, *calls: tuple[str, ...]) -> list[subprocess.CompletedProcess]:
     """Run ``scripts/set_param.py`` once per argument tuple, all at once (the run goes on)."""
     procs = [subprocess.Popen([sys.executable, str(REPO / 'scripts' / 'set_param.py'), *args],
@@ -255,7 +241,7 @@ def test_raising_L_mid_run_is_validated_recorded_and_cuts_the_event_rate(tmp_pat
     try:
         head = _wait_progress(proc, CHANGE_AFTER_S, 180)
         assert f'ROS_DOMAIN_ID={ros_env["ROS_DOMAIN_ID"]}' in head[0]  # what a user reads
-        plant = _plant_pid(proc)
+        plant = node_pid(proc, 'uuv_plant.plant_node')
         os.kill(plant, signal.SIGSTOP)  # the mission waits; the controllers answer meanwhile
         try:
             (ok,) = _set_params(ros_env, ('/uuv_1/controller', 'gains.L', '100'))

@@ -19,27 +19,13 @@ import sys
 import time
 
 from conftest import LOCKSTEP_RUN, mission_started, REPO, run, run_fleet_cmd, start_fleet
-from conftest import wait_for
+from conftest import node_pid, wait_for
 import pytest
 from test_isolation import _sequences  # decoded: equal messages compare equal
 from uuv_bringup.record import custom_data, read_bag
 
 MISSION = ('--duration', '8')
 """800 samples a vehicle: long enough (some 3 s of wall at least) for a pause mid-mission."""
-
-
-def node_pid(proc, module: str) -> int:
-    """Return the pid of run_fleet's child process running ``module``."""
-    from conftest import children_of
-
-    for k in children_of(proc.pid):
-        try:
-            cmd = Path(f'/proc/{k}/cmdline').read_bytes().replace(b'\0', b' ').decode()
-        except OSError:
-            continue
-        if module in cmd:
-            return k
-    raise AssertionError(f'no process of {module}')
 
 
 def paused_run(tmp_path: Path, env, module: str, pause_s: float, *args: str,
