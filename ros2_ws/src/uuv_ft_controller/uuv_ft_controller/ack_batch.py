@@ -41,6 +41,7 @@ class AckBatch:
         self.publisher = publisher
         self.vehicles = list(vehicles)
         self.hold_s = float(hold_s)
+        self._partial = math.isfinite(self.hold_s)  # real time: a batch may go out partial
         self._stamp: int | None = None  # the sample being gathered (ns)
         self._refs: dict[int, float] = {}  # vehicle -> last wrench stamp (s), not sent yet
         self._acked = 0  # vehicles that acknowledged _stamp, sent or not
@@ -49,7 +50,7 @@ class AckBatch:
 
     def ack(self, i: int, stamp: int, last_wrench_t: float) -> None:
         """Vehicle ``i`` acknowledges sample ``stamp`` (ns); send once every vehicle has."""
-        partial = math.isfinite(self.hold_s)
+        partial = self._partial
         if stamp != self._stamp:
             if partial and self._stamp is not None and stamp < self._stamp:
                 self._send(stamp, {i: last_wrench_t})  # a straggler: on its own
